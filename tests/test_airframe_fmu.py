@@ -166,3 +166,40 @@ print("survived")
 ''')
     res = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=120)
     assert res.returncode == 0 and "survived" in res.stdout, res.stderr[-500:]
+
+
+def test_an_escaping_exception_is_balanced_exactly_once():
+    """The balance of pythonfmu's extra release (ftfc_fmus.common.fmi) is one reference per
+    exception that leaves the adapter, however many guarded entry points it passes (a
+    subclass's do_step calling super().do_step) and whether it started in ``_check``."""
+    import gc
+    import sys
+
+    from ftfc_fmus.common.fmi import ComponentSlave
+
+    class Base(ComponentSlave):
+        def do_step(self, current_time, step_size):
+            if current_time < 0:
+                self.get_real([999])          # an unknown value reference: raised by _check
+            raise RuntimeError("model failed")
+
+    class Derived(Base):
+        def do_step(self, current_time, step_size):
+            return super().do_step(current_time, step_size)
+
+    slave = Derived(instance_name="x", resources=None)
+    for t in (0.0, -1.0):
+        gc.collect()
+        before = sys.getrefcount(slave)
+        raised = None
+        try:
+            slave.do_step(t, 0.01)
+        except (RuntimeError, TypeError) as exc:   # (its traceback, holding slave, ends here)
+            raised = type(exc)
+        assert raised is (RuntimeError if t == 0.0 else TypeError)
+        gc.collect()                                # (frames of the traceback, in cycles)
+        assert sys.getrefcount(slave) == before + 1
+    before = sys.getrefcount(slave)
+    values = slave.get_real([])
+    assert values == []
+    assert sys.getrefcount(slave) == before                 # no exception, no balance

@@ -92,22 +92,27 @@ def _list_getter(names: list[str]):
     return lambda d: list(getter(d))
 
 
+def _balance_once(slave: Fmi2Slave, exc: BaseException) -> None:
+    """Balance pythonfmu's release (above) for ``exc`` unless that was done already: the
+    exception is tagged, so an exception passing through nested entry points (a subclass
+    calling super()) or raised by ``_check``/``_refresh`` inside one is balanced once."""
+    if not getattr(exc, "_ftfc_balanced", False):
+        _balance_pythonfmu_release(slave)
+        exc._ftfc_balanced = True
+
+
 def _guarded(method):
-    """Wrap an adapter entry point so an exception escaping to pythonfmu is balanced (see
-    above); nested entry points (a subclass calling super()) balance once, at the outermost."""
+    """Wrap an adapter entry point so an exception escaping to pythonfmu is balanced, once
+    (see ``_balance_once``). No bookkeeping on the normal path: a try block costs nothing
+    in CPython 3.11 until something is raised."""
 
     @functools.wraps(method)
     def wrapper(self, *args, **kwargs):
-        d = self.__dict__
-        d["_entry_depth"] = d.get("_entry_depth", 0) + 1
         try:
             return method(self, *args, **kwargs)
-        except BaseException:
-            if d["_entry_depth"] == 1:
-                _balance_pythonfmu_release(self)
+        except BaseException as exc:
+            _balance_once(self, exc)
             raise
-        finally:
-            d["_entry_depth"] -= 1
 
     wrapper._ftfc_guarded = True
     return wrapper
@@ -231,16 +236,16 @@ class ComponentSlave(Fmi2Slave):
     # ---------------------------------------------------------------- batched get/set
     def _check(self, kind: str, vrs: list[int]) -> None:
         if not self._types[kind].issuperset(vrs):
-            _balance_pythonfmu_release(self)
-            raise TypeError(f"{self.instance_name}: value references {list(vrs)} are not all {kind}")
+            exc = TypeError(f"{self.instance_name}: value references {list(vrs)} are not all {kind}")
+            _balance_once(self, exc)    # get_*/set_* are not wrapped: balance here
+            raise exc
 
     def _refresh(self) -> None:
         if self._in_init and self._dirty:
             try:
                 self._run_initialize()
-            except BaseException:
-                if not self.__dict__.get("_entry_depth"):  # called from an unwrapped get_*
-                    _balance_pythonfmu_release(self)
+            except BaseException as exc:
+                _balance_once(self, exc)
                 raise
 
     def _getter(self, kind: str, vrs: list[int]):
@@ -286,7 +291,7 @@ class ComponentSlave(Fmi2Slave):
         self._set("Boolean", vrs, values, bool)
 
     # ---------------------------------------------------------------- FMU state
-    _NOT_STATE = ("vars", "log_queue", "_entry_depth", "_get_requests", "_set_requests")
+    _NOT_STATE = ("vars", "log_queue", "_get_requests", "_set_requests")
 
     def _get_fmu_state(self) -> dict[str, Any]:
         """Deep copy of the whole instance state (variables and hidden model state)."""
