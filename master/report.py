@@ -326,7 +326,7 @@ def _monitor_table(state: dict[str, Any]) -> str:
             "delay M [s]",
             "false alarms",
             "Cl_da error after failure [%]",
-            "",
+            "selected",
         ],
         rows,
     )
