@@ -1,9 +1,10 @@
 """What the coupling costs: RMS tracking errors of each controller on the validation flight
-under Jacobi and Gauss-Seidel coupling at 0.01 s and 0.005 s communication steps.
+under Jacobi and Gauss-Seidel coupling at 0.01 s and 0.005 s communication steps (and
+any others given with --steps).
 
-    python benchmarks/coupling_table.py [--workers N] [--out docs/coupling.md]
+    python benchmarks/coupling_table.py [--workers N] [--steps 0.01 0.005 ...] [--out docs/coupling.md]
 
-12 runs (PI, ANDI, INDI x jacobi, gauss-seidel x 0.01, 0.005 s), in parallel processes. Every
+12 runs by default (PI, ANDI, INDI x jacobi, gauss-seidel x 0.01, 0.005 s), in parallel processes. Every
 run records the signals the metrics need at EVERY communication step (so the reference
 model is exact at both step sizes) and is scored by ``ftfc.metrics.compute_metrics`` with the
 scenario's reference_tau and failure time. Writes the Markdown table (deg/s, deg) and the
@@ -87,8 +88,9 @@ def _ranking(results, coupling, h, key="rms_p_error_after") -> list[str] | None:
     return sorted(vals, key=vals.get)
 
 
-def indi_sentence(results: list[dict[str, Any]]) -> str:
-    """The reading for INDI, written from the numbers."""
+def indi_sentence(results: list[dict[str, Any]], steps: tuple[float, ...] = STEPS) -> str:
+    """The reading for INDI, written from the numbers (the runs at 0.01 and 0.005 s; the
+    ranking over every step in ``steps``)."""
     key = "rms_p_error_after"
     j1, g1 = _get(results, "INDI", "jacobi", 0.01, key), _get(results, "INDI", "gauss-seidel", 0.01, key)
     j2 = _get(results, "INDI", "jacobi", 0.005, key)
@@ -111,12 +113,12 @@ def indi_sentence(results: list[dict[str, Any]]) -> str:
             others.append(f"{c} {(b - a) / a * 100.0:+.0f} %")
     if others:
         text += f" (the same switch to Gauss-Seidel: {', '.join(others)})"
-    ranks = {(cp, h): _ranking(results, cp, h) for cp in COUPLINGS for h in STEPS}
+    ranks = {(cp, h): _ranking(results, cp, h) for cp in COUPLINGS for h in steps}
     if all(r is not None for r in ranks.values()):
         first = next(iter(ranks.values()))
         if all(r == first for r in ranks.values()):
             text += (f". The ranking after the failure ({' < '.join(first)}) is the same under both couplings "
-                     "and both steps: the delayed coupling shifts INDI's numbers by a few per cent but does "
+                     "and every step: the delayed coupling shifts INDI's numbers by a few per cent but does "
                      "not change the comparison of the laws; quote INDI (and ANDI) results with the coupling "
                      "and step they were made with.")
         else:
@@ -129,30 +131,34 @@ def indi_sentence(results: list[dict[str, Any]]) -> str:
 
 
 def main() -> None:
-    """Command line: run the 12 cases and write docs/coupling.md."""
+    """Command line: run the cases and write docs/coupling.md."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    ap.add_argument("--steps", type=float, nargs="+", default=list(STEPS),
+                    help="communication steps [s]; must include 0.01 and 0.005 for the INDI reading")
     ap.add_argument("--out", default=str(ROOT / "docs" / "coupling.md"))
     args = ap.parse_args()
     from ftfc.build import DEFAULT_OUT, build_all
 
     build_all(DEFAULT_OUT, log=lambda m: None)
-    jobs = [(c, cp, h) for c in CONTROLLERS for cp in COUPLINGS for h in STEPS]
+    steps = tuple(args.steps)
+    jobs = [(c, cp, h) for c in CONTROLLERS for cp in COUPLINGS for h in steps]
     t0 = time.perf_counter()
     with Pool(args.workers) as pool:
         results = pool.map(one_run, jobs)
     wall = time.perf_counter() - t0
     tab = table(results)
-    sentence = indi_sentence(results)
+    cmd = "" if steps == STEPS else " --steps " + " ".join(f"{h:g}" for h in steps)
+    sentence = indi_sentence(results, steps)
     text = f"""# What the coupling costs
 
 RMS tracking errors on the validation flight (`scenarios/validation.toml`: aileron hardover
 at 70 s; "before" is [0, 70) s, "after" the 60 s from the failure on) for each controller
-under delayed (Jacobi) and ordered (Gauss-Seidel) coupling at 0.01 s and 0.005 s
+under delayed (Jacobi) and ordered (Gauss-Seidel) coupling at {", ".join(f"{h:g}" for h in steps)} s
 communication steps. Roll and pitch rate errors are measured against the pilot command
 through the scenario's first-order reference model (tau = 0.5 s, the same for every law),
 sideslip against the command; definitions in [metrics.md](metrics.md). Each run records the
-needed signals at every communication step. Made with `python benchmarks/coupling_table.py`
+needed signals at every communication step. Made with `python benchmarks/coupling_table.py{cmd}`
 ({len(jobs)} runs, {args.workers} processes, {wall:.0f} s wall time).
 
 {tab}
