@@ -10,7 +10,10 @@ the FMU's own model code) and is scored on
   aileron failure, and every reset after the calibration window when the same setting
   re-identifies the same flight without the failure;
 - parameter error after the failure: relative error of Cl_da against 0.5 x its truth value
-  (eq. 1.4 halves the aileron effectiveness), at the end of the run.
+  (eq. 1.4 halves the aileron effectiveness), at the end of the run, and how long after the
+  failure the estimate takes to come within SETTLE_BAND of that value for good (on the
+  noise-free flight every setting that resets ends with an exact estimate: the time tells
+  them apart).
 
 Selection rule (stated in the report): among the settings with no false alarm that detect
 the failure in the L, N and Y channels, the one with the smallest sum of the L, N and Y
@@ -32,6 +35,22 @@ ASYMMETRIC = ("L", "N", "Y")
 SYMMETRIC = ("X", "Z", "M")
 LAMBDAS = (0.99, 0.995, 0.999, 1.0)
 MONITORS = {1: "autocorrelation", 2: "moving average", 3: "variance"}
+SETTLE_BAND = 0.05
+"""Relative Cl_da error band of the settling time (5 %)."""
+
+
+def settling_time(time: np.ndarray, estimate: np.ndarray, target: float, after: float,
+                  band: float = SETTLE_BAND) -> float | None:
+    """Time from ``after`` [s] until ``estimate`` enters |estimate - target| <= band |target|
+    and stays there to the end of the record; None if it is outside at the end."""
+    t = np.asarray(time, dtype=float)
+    outside = (np.abs(np.asarray(estimate, dtype=float) - target) > band * abs(target)) & (t >= after - 1e-9)
+    if outside[-1]:
+        return None
+    last_out = np.flatnonzero(outside)
+    if len(last_out) == 0:
+        return 0.0
+    return float(t[last_out[-1] + 1] - after)
 
 
 def cruise_window(time: np.ndarray, p_ref: np.ndarray, q_ref: np.ndarray, beta_ref: np.ndarray,
@@ -79,11 +98,12 @@ def score(ident: dict[str, np.ndarray], failure_time: float, cruise: tuple[float
     false_alarms += nominal_alarms
     truth = citation().aero["Cl_da"]
     cl_da_error = abs(ident["Cl_da"][-1] - 0.5 * truth) / abs(0.5 * truth)
+    cl_da_settle = settling_time(t, ident["Cl_da"], 0.5 * truth, failure_time)
     detected = [c for c in ASYMMETRIC if delays[c] is not None]
     return {"delays": delays, "false_alarms": false_alarms, "nominal_false_alarms": nominal_alarms,
             "detected": detected,
             "delay_sum": sum(delays[c] for c in detected) if detected else math.inf,
-            "cl_da_error": float(cl_da_error)}
+            "cl_da_error": float(cl_da_error), "cl_da_settle": cl_da_settle}
 
 
 def select(rows: list[dict[str, Any]]) -> dict[str, Any]:

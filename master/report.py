@@ -312,7 +312,7 @@ def _monitor_table(state: dict[str, Any]) -> str:
         rows.append(
             [MONITORS[r["monitor"]], f"{r['lambda']:g}"]
             + [_fmt(s["delays"].get(c), 1.0, 2) for c in ("L", "N", "Y", "X", "Z", "M")]
-            + [str(s["false_alarms"]), _fmt(s["cl_da_error"], 100.0, 1), mark]
+            + [str(s["false_alarms"]), _fmt(s.get("cl_da_settle"), 1.0, 2), _fmt(s["cl_da_error"], 100.0, 1), mark]
         )
     return _table(
         [
@@ -325,7 +325,8 @@ def _monitor_table(state: dict[str, Any]) -> str:
             "delay Z [s]",
             "delay M [s]",
             "false alarms",
-            "Cl_da error after failure [%]",
+            "Cl_da within 5 % after [s]",
+            "Cl_da error at the end [%]",
             "selected",
         ],
         rows,
@@ -399,7 +400,10 @@ def reading(state: dict[str, Any]) -> list[str]:
             out.append(
                 f"The monitor study selects the {MONITORS[sel['monitor']]} monitor with forgetting factor "
                 f"{sel['lambda']:g}: it detects the failure in channels {', '.join(s['detected']) or 'none'} "
-                f"(L after {_fmt(s['delays'].get('L'), 1.0, 2)} s) with {s['false_alarms']} false alarm(s)."
+                f"(L after {_fmt(s['delays'].get('L'), 1.0, 2)} s) with {s['false_alarms']} false alarm(s)"
+                + (f"; its Cl_da estimate is within 5 % of the failed aileron's {s['cl_da_settle']:.2f} s after "
+                   "the failure." if s.get("cl_da_settle") is not None else
+                   "; its Cl_da estimate is not within 5 % of the failed aileron's at the end of the run.")
             )
     if state.get("coupling"):
         _, values = _coupling_table(state)
@@ -471,7 +475,8 @@ def write_report(out: Path, state: dict[str, Any]) -> Path:
         "Rule: among settings with no false alarm (resets before the failure, in the no-input cruise, in X, Z, M "
         "after it, or any after calibration in the no-failure flight) that "
         "detect L, N and Y, the smallest sum of L, N, Y detection delays; ties by the Cl_da error, then the "
-        "lower monitor number and the larger lambda.</p>",
+        "lower monitor number and the larger lambda. Cl_da is scored against half its truth value (eq. 1.4): "
+        "the time after the failure from which it stays within 5 %, and its error at the end of the run.</p>",
         "<h2>INDI control derivatives (from the ANDI no-failure run's final estimates)</h2>"
         + _table(
             ["derivative", "value [1/rad]", "truth [1/rad]"],

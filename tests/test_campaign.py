@@ -7,6 +7,7 @@ import json
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 from ftfc.campaign import CampaignSettings, run_campaign
 from ftfc.executor import LocalExecutor, run_jobs
@@ -108,3 +109,15 @@ def test_monitor_selection_does_not_depend_on_completion_order():
     for order in (rows, rows[::-1], rows[1:] + rows[:1]):
         best = select(order)
         assert (best["settings"]["monitor"], best["settings"]["lambda_X"]) == (1, 1.0)
+
+
+def test_settling_time_is_when_the_estimate_enters_the_band_for_good():
+    from ftfc.monitor_study import settling_time
+
+    t = np.arange(0.0, 10.0, 0.5)
+    est = np.where(t < 6.0, 0.0, 1.0)
+    est[t == 4.0] = 1.0                  # enters the band once too early, leaves again
+    assert settling_time(t, est, 1.0, after=2.0) == 4.0      # inside from 6.0 s on
+    assert settling_time(t, np.ones_like(t), 1.0, after=2.0) == 0.0
+    est[-1] = 0.5                        # outside at the end: never settled
+    assert settling_time(t, est, 1.0, after=2.0) is None
