@@ -9,7 +9,10 @@ layer: pythonfmu's C glue, ctypes, the master's batched exchange. The two must a
 1e-9 (they agree bit for bit when nothing is wrong) and the time ratio (b)/(a) shows what
 the FMI layer costs.
 
-    python benchmarks/fmi_crosscheck.py [scenarios/validation.toml] [--controller ANDI]
+    python benchmarks/fmi_crosscheck.py [scenarios/validation.toml] [--controller ANDI] [--repeat 3]
+
+With --repeat N both loops run N times, alternating, and the best and median wall times are
+printed (the machine's noise moves one run by 10-20 %); results are compared on every run.
 """
 
 from __future__ import annotations
@@ -156,6 +159,7 @@ def main() -> None:
     ap.add_argument("scenario", nargs="?", default=str(ROOT / "scenarios" / "validation.toml"))
     ap.add_argument("--controller", default="ANDI", choices=list(CONTROLLERS))
     ap.add_argument("--stop-time", type=float, default=None)
+    ap.add_argument("--repeat", type=int, default=1, help="run both loops N times (best and median printed)")
     args = ap.parse_args()
     build_all(DEFAULT_OUT, log=lambda m: None)
     sc = load_scenario(args.scenario)
@@ -163,22 +167,29 @@ def main() -> None:
         sc.stop_time = args.stop_time
     sc.coupling = "jacobi"
     params = {**sc.parameters, **sc.actuator_parameters()}
-    run = run_scenario(sc, controller=args.controller, build=False, plots=False)
-    t_fmi = run.summary["wall_time"]
-    names = [n for n in run.results.names if not n.startswith("pilot.")]
-    system = make_system(sc, DEFAULT_OUT, args.controller)
-    direct = Direct(system, params, Pilot(load_scenario(args.scenario).pilot), sc.step_size)
-    direct.initialize()
-    data, t_direct = direct.run(sc.stop_time, names)
-    ours = np.column_stack([run.results[n] for n in names])
-    diff = np.abs(ours - data)
-    worst = int(np.argmax(diff.max(axis=0)))
-    print(f"{sc.name} with {args.controller}, {sc.stop_time:g} s, {len(names)} signals, Jacobi at {sc.step_size:g} s")
-    print(f"  max |FMI - direct| = {diff.max():.3g} (worst signal {names[worst]})")
-    print(f"  (a) master + FMUs   {t_fmi:7.2f} s  ({sc.stop_time / t_fmi:6.0f}x real time, stepping loop)")
-    print(f"  (b) direct calls    {t_direct:7.2f} s  ({sc.stop_time / t_direct:6.0f}x real time, stepping loop)")
-    print(f"  time ratio (b)/(a) = {t_direct / t_fmi:.2f}   (a)/(b) = {t_fmi / t_direct:.2f}")
-    if not diff.max() <= 1e-9 or not math.isfinite(diff.max()):
+    t_fmi, t_direct, worst_diff, worst_name = [], [], 0.0, ""
+    for _ in range(max(1, args.repeat)):
+        run = run_scenario(sc, controller=args.controller, build=False, plots=False)
+        t_fmi.append(run.summary["wall_time"])
+        names = [n for n in run.results.names if not n.startswith("pilot.")]
+        system = make_system(sc, DEFAULT_OUT, args.controller)
+        direct = Direct(system, params, Pilot(load_scenario(args.scenario).pilot), sc.step_size)
+        direct.initialize()
+        data, wall = direct.run(sc.stop_time, names)
+        t_direct.append(wall)
+        diff = np.abs(np.column_stack([run.results[n] for n in names]) - data)
+        if not diff.max() <= worst_diff:
+            worst_diff, worst_name = diff.max(), names[int(np.argmax(diff.max(axis=0)))]
+    print(f"{sc.name} with {args.controller}, {sc.stop_time:g} s, {len(names)} signals, Jacobi at {sc.step_size:g} s, "
+          f"{len(t_fmi)} run(s)")
+    print(f"  max |FMI - direct| = {worst_diff:.3g} (worst signal {worst_name or names[0]})")
+    for label, times in (("(a) master + FMUs", t_fmi), ("(b) direct calls ", t_direct)):
+        best, med = min(times), float(np.median(times))
+        print(f"  {label}  best {best:6.2f} s ({sc.stop_time / best:5.0f}x real time), "
+              f"median {med:6.2f} s ({sc.stop_time / med:5.0f}x), stepping loop")
+    print(f"  time ratio (b)/(a) = {min(t_direct) / min(t_fmi):.2f}   (a)/(b) = {min(t_fmi) / min(t_direct):.2f}"
+          "   (best against best)")
+    if not worst_diff <= 1e-9 or not math.isfinite(worst_diff):
         raise SystemExit("FAIL: FMI and direct results differ by more than 1e-9")
 
 
