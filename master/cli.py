@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import tomllib
 from pathlib import Path
 
 from .errors import FtfcError
@@ -53,13 +54,33 @@ def _cmd_trim(args: argparse.Namespace) -> int:
     return 0
 
 
+def parse_overrides(items: list[str]) -> dict[str, float | int | bool]:
+    """``--set instance.variable=VALUE`` options as parameter overrides; VALUE is read as in a
+    scenario file (a TOML number or true/false: 0.5, 3, 1e4, true)."""
+    out: dict[str, float | int | bool] = {}
+    for item in items:
+        name, eq, text = item.partition("=")
+        name = name.strip()
+        inst, dot, var = name.partition(".")
+        if not eq or not dot or not inst or not var:
+            raise FtfcError(f"--set {item!r}: expected instance.variable=value (e.g. controller.filter_wn=80)")
+        try:
+            value = tomllib.loads(f"v = {text.strip()}")["v"]
+        except tomllib.TOMLDecodeError:
+            value = None
+        if not isinstance(value, (int, float, bool)):
+            raise FtfcError(f"--set {item!r}: value {text.strip()!r} is not a number or true/false")
+        out[name] = value
+    return out
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
     from .run import run_scenario
 
     out = Path(args.out) if args.out else Path("out") / Path(args.scenario).stem
     run = run_scenario(args.scenario, controller=args.controller, out=out, coupling=args.coupling,
                        stop_time=args.stop_time, step_size=args.step_size, fmu_dir=Path(args.fmu_dir),
-                       quiet=args.quiet)
+                       quiet=args.quiet, parameters=parse_overrides(args.set))
     if not args.quiet:
         s = run.summary
         print(f"{run.scenario.name}: {s['stop_time'] - s['start_time']:g} s simulated in {s['wall_time']:.2f} s "
@@ -105,6 +126,8 @@ def make_parser() -> argparse.ArgumentParser:
     p.add_argument("--coupling", choices=("jacobi", "gauss-seidel"))
     p.add_argument("--stop-time", type=float, dest="stop_time")
     p.add_argument("--step-size", type=float, dest="step_size")
+    p.add_argument("--set", action="append", default=[], metavar="INSTANCE.VARIABLE=VALUE",
+                   help="override a parameter after the scenario's own (repeatable), e.g. controller.filter_wn=80")
     p.add_argument("--fmu-dir", default=str(DEFAULT_OUT), dest="fmu_dir", help="where the FMUs are built")
     p.add_argument("--quiet", action="store_true", help="no progress bar, no summary line")
     p.set_defaults(func=_cmd_run)
@@ -142,6 +165,10 @@ def main(argv: list[str] | None = None) -> int:
         return args.func(args)
     except FtfcError as exc:
         print(f"ftfc {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:   # a file or folder that cannot be read or written (out of the API's checks)
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"ftfc {args.command}: error: {where}{exc.strerror or exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("ftfc: interrupted", file=sys.stderr)

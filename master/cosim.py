@@ -205,14 +205,20 @@ class CoSimulation:
         self.pilot_targets = dict(pilot_targets or {})
         self.record = None if record is None else list(record)
         self.units: dict[str, _Unit] = {}
-        self._load()
-        self._apply_parameters(parameters or {}, system)
-        self._connect()
-        self._set_multirate(multirate or {})
-        self.order = self._order(order)
+        self.initialized = False
+        try:
+            self._load()
+            self._apply_parameters(parameters or {}, system)
+            self._connect()
+            self._set_multirate(multirate or {})
+            self.order = self._order(order)
+        except BaseException:
+            # nobody gets this object to close: free the instances loaded so far (left to the
+            # interpreter's exit, pythonfmu instances corrupted the heap) and their folders
+            self.close()
+            raise
         self.t0 = system.start_time
         self.k = 0
-        self.initialized = False
 
     # ------------------------------------------------------------------ loading
     def _load(self) -> None:

@@ -90,12 +90,15 @@ def run_scenario(scenario: Scenario | str | Path, *, controller: str | None = No
             raise FtfcError(f"{sc.source}: record.interval = {sc.record_interval}: must be a whole multiple "
                             f"of the step size {h}")
     signals = record if record is not None else sc.record_signals
+    out_dir = Path(out) if out is not None else None
+    if out_dir is not None:   # before the FMUs are loaded: nothing to free if it fails
+        try:
+            out_dir.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise FtfcError(f"output folder {out_dir}: cannot be created ({exc.strerror})") from None
     sim = CoSimulation(system, step_size=h, coupling=coupling or sc.coupling, order=sc.order,
                        multirate=sc.multirate, parameters=params, pilot=Pilot(sc.pilot),
                        pilot_targets=PILOT_TARGETS, record=signals)
-    out_dir = Path(out) if out is not None else None
-    if out_dir is not None:
-        out_dir.mkdir(parents=True, exist_ok=True)
     summary: dict[str, Any] = {"scenario": sc.name, "source": sc.source, "description": sc.description,
                                "controller": str(system.components["controller"].fmu)
                                if "controller" in system.components else None,
@@ -125,7 +128,10 @@ def run_metrics(results: Results, scenario: Scenario) -> dict[str, Any]:
 def _write(results: Results, summary: dict, out: Path | None, sc: Scenario, plots: bool) -> None:
     if out is None:
         return
-    write_csv(results, out / "results.csv")
-    write_summary(summary, out / "summary.json")
-    if plots:
-        write_plots(results, out, title=sc.name)
+    try:
+        write_csv(results, out / "results.csv")
+        write_summary(summary, out / "summary.json")
+        if plots:
+            write_plots(results, out, title=sc.name)
+    except OSError as exc:
+        raise FtfcError(f"{exc.filename or out}: cannot be written ({exc.strerror})") from None

@@ -190,3 +190,19 @@ def test_recording_a_subset_gives_the_same_metrics(fmu_dir, root):
                         record=metric_signals())
     assert sorted(part.results.names) == sorted(metric_signals())
     assert part.summary["metrics"] == full.summary["metrics"]
+
+
+def test_a_master_that_fails_to_set_up_frees_what_it_loaded(fmu_dir, tmp_path, monkeypatch):
+    """An error after the FMUs are instantiated (here a bad parameter of the second instance)
+    frees every instance and removes its extracted folder (the process-level consequence is
+    tested in test_scenario.py::test_cli_run_that_fails_after_loading_exits_cleanly)."""
+    import ftfc.cosim as cosim
+
+    extracted = []
+    real_extract = cosim.extract
+    monkeypatch.setattr(cosim, "extract", lambda path: extracted.append(real_extract(path)) or extracted[-1])
+    system = System("two", {"airframe": Component("airframe", fmu_dir / "Airframe.fmu"),
+                            "actuators": Component("actuators", fmu_dir / "Actuators.fmu")}, [])
+    with pytest.raises(FtfcError, match="instance actuators has no variable 'nope'"):
+        CoSimulation(system, parameters={"actuators.nope": 1.0})
+    assert len(extracted) == 2 and not any(Path(d).exists() for d in extracted)
