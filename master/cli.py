@@ -47,7 +47,7 @@ def _cmd_trim(args: argparse.Namespace) -> int:
 
     try:
         t = trim(AirframeModel(mass=args.mass), args.altitude, args.airspeed)
-    except TrimError as exc:
+    except (TrimError, ValueError) as exc:   # ValueError: a bad --mass
         raise FtfcError(f"trim: {exc}") from None
     print(f"trim at {t.altitude:g} m / {t.airspeed:g} m/s: alpha {t.alpha:.4f} rad, "
           f"de {t.de:.4f} rad, thrust {t.thrust:.1f} N")

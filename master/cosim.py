@@ -496,6 +496,9 @@ class CoSimulation:
             self.initialize()
         h, t0 = self.h, self.t0
         n_steps = int(round((stop_time - t0) / h))
+        if n_steps < 1 or abs(t0 + n_steps * h - stop_time) > 1e-9 * max(1.0, abs(stop_time)):
+            raise FtfcError(f"stop time {stop_time:g} s: not a whole number of {h:g} s steps after the start "
+                            f"time {t0:g} s")
         if record is None:
             record = self.record if self.record is not None else self.names + self.inames
         elif self.record is not None and not set(record) <= set(self.record):

@@ -116,8 +116,11 @@ def prune_connections(system: System) -> None:
     ctrl = system.components.get("controller")
     if ctrl is None or not ctrl.fmu.is_file():
         return
-    inputs = {v.name for v in read_model_description(str(ctrl.fmu), validate=False).modelVariables
-              if v.causality == "input"}
+    try:
+        md = read_model_description(str(ctrl.fmu), validate=False)
+    except Exception as exc:   # not a zip, no or broken modelDescription.xml
+        raise FtfcError(f"controller FMU {ctrl.fmu}: not a readable FMU ({exc})") from None
+    inputs = {v.name for v in md.modelVariables if v.causality == "input"}
     system.connections = [c for c in system.connections if not (c[2] == "controller" and c[3] not in inputs)]
 
 

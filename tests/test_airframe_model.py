@@ -93,3 +93,9 @@ def test_rigid_body_conserves_energy_and_angular_momentum():
 def test_impossible_trim_is_a_clear_error(model, h, V, words):
     with pytest.raises(TrimError, match=words):
         trim(model, h, V)
+
+
+@pytest.mark.parametrize("mass", [0.0, -3.0, float("nan"), float("inf")])
+def test_mass_must_be_positive_and_finite(mass):
+    with pytest.raises(ValueError, match="mass = .* kg: must be positive and finite"):
+        AirframeModel(mass=mass)

@@ -45,6 +45,11 @@ def test_cli_trim_prints_trim_and_fails_cleanly():
     bad = _ftfc("trim", "--airspeed", "30")
     assert bad.returncode == 2
     assert bad.stderr.count("\n") == 1 and "below stall" in bad.stderr and "Traceback" not in bad.stderr
+    for args, message in ((("--mass", "0"), "mass = 0.0 kg: must be positive"),
+                          (("--mass", "-3"), "mass = -3.0 kg: must be positive"),
+                          (("--airspeed", "inf"), "must be positive and finite")):
+        bad = _ftfc("trim", *args)
+        assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and message in bad.stderr, bad.stderr
 
 
 def test_cli_validate_verdict_per_fmu(fmu_dir, tmp_path):

@@ -168,6 +168,9 @@ def test_bad_step_and_stop_time(fmu_dir):
         for t in (0.0, -1.0, float("nan")):
             with pytest.raises(FtfcError, match="stop time"):
                 sim.run(t)
+        for t in (0.004, 1.003):     # shorter than a step; not on a communication point
+            with pytest.raises(FtfcError, match=f"stop time {t:g} s: not a whole number of 0.01 s steps"):
+                sim.run(t)
 
 
 def test_airframe_trimmed_start_has_no_transient(fmu_dir):

@@ -49,3 +49,13 @@ def test_controller_without_da_cmd_is_refused(user_fmus, fmu_dir, tmp_path):
     assert res.returncode == 2
     lines = res.stderr.strip().splitlines()
     assert len(lines) == 1 and "missing required output da_cmd" in lines[0], res.stderr
+
+
+def test_controller_file_that_is_not_an_fmu_is_refused(fmu_dir, tmp_path):
+    fake = tmp_path / "Mine.fmu"
+    fake.write_text("not a zip archive")
+    res = _run(str(ROOT / "scenarios" / "smoke.toml"), "--controller", str(fake),
+               "--out", str(tmp_path / "fake"), "--fmu-dir", str(fmu_dir), "--quiet", cwd=tmp_path)
+    lines = res.stderr.strip().splitlines()
+    assert res.returncode == 2 and len(lines) == 1, res.stderr
+    assert f"controller FMU {fake}: not a readable FMU" in lines[0]

@@ -70,6 +70,8 @@ class AirframeModel:
         ac = aircraft or citation()
         self.aircraft = ac
         self._mass = float(ac.mass if mass is None else mass)
+        if not 0.0 < self._mass < math.inf:
+            raise ValueError(f"mass = {self._mass} kg: must be positive and finite")
         self.switches = switches or Switches()
         self._inertia = (ac.Ixx, ac.Iyy, ac.Izz, ac.Ixz)
         (self._forces, self._angular_acceleration, self._state_derivative,

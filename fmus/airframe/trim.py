@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from scipy.optimize import fsolve
@@ -38,8 +39,8 @@ def trim(model: AirframeModel, altitude: float, airspeed: float) -> Trim:
     lo, hi = ac.altitude_range
     if not lo <= altitude <= hi:
         raise TrimError(f"altitude {altitude:g} m outside the model range [{lo:g}, {hi:g}] m")
-    if not airspeed > 0.0:
-        raise TrimError(f"airspeed {airspeed:g} m/s must be positive")
+    if not 0.0 < airspeed < math.inf:
+        raise TrimError(f"airspeed {airspeed:g} m/s must be positive and finite")
 
     def residual(z):
         alpha, de, thrust = z
@@ -50,7 +51,8 @@ def trim(model: AirframeModel, altitude: float, airspeed: float) -> Trim:
     sol, info, ier, msg = fsolve(residual, [0.05, 0.0, 3000.0], full_output=True, xtol=1e-13)
     alpha, de, thrust = (float(v) for v in sol)
     if ier != 1 or max(abs(v) for v in residual(sol)) > 1e-6:
-        raise TrimError(f"no trim at {altitude:g} m / {airspeed:g} m/s: solver did not converge ({msg.strip()})")
+        reason = " ".join(msg.split())    # scipy's message spans lines; errors are one line
+        raise TrimError(f"no trim at {altitude:g} m / {airspeed:g} m/s: solver did not converge ({reason})")
     if alpha > ac.alpha_max:
         raise TrimError(f"airspeed {airspeed:g} m/s at {altitude:g} m is below stall: trim alpha "
                         f"{alpha:.3f} rad exceeds alpha_max {ac.alpha_max:g} rad")
