@@ -33,6 +33,7 @@ from fmpy.fmi2 import FMU2Slave
 
 from .checks import check_module_clashes, check_role
 from .errors import FtfcError
+from .fmu_log import FmuLog
 from .system import INIT_BINDINGS, System
 
 COUPLINGS = ("jacobi", "gauss-seidel")
@@ -111,12 +112,13 @@ class _OutPort:
 class _Unit:
     """One instantiated FMU with its prepared ports."""
 
-    def __init__(self, name: str, path: Path, fmu: FMU2Slave, md, unzipdir: str) -> None:
+    def __init__(self, name: str, path: Path, fmu: FMU2Slave, md, unzipdir: str, log: FmuLog) -> None:
         self.name = name
         self.path = path
         self.fmu = fmu
         self.md = md
         self.unzipdir = unzipdir
+        self.log = log
         self.variables = {v.name: v for v in md.modelVariables}
         self.multiple = 1
         self.inputs: list[_InPort] = []
@@ -138,14 +140,15 @@ class _Unit:
             if v is None:
                 raise FtfcError(f"{what}: instance {self.name} has no variable {name!r}")
             _check_type(v, value, f"{what} {self.name}.{name}")
-            if v.type == "Real":
-                self.fmu.setReal([v.valueReference], [float(value)])
-            elif v.type == "Integer":
-                self.fmu.setInteger([v.valueReference], [int(value)])
-            elif v.type == "Boolean":
-                self.fmu.setBoolean([v.valueReference], [bool(value)])
-            else:
+            setter = {"Real": (self.fmu.setReal, float), "Integer": (self.fmu.setInteger, int),
+                      "Boolean": (self.fmu.setBoolean, bool)}.get(v.type)
+            if setter is None:
                 raise FtfcError(f"{what} {self.name}.{name}: type {v.type} is not supported")
+            try:
+                setter[0]([v.valueReference], [setter[1](value)])
+            except Exception:   # fmpy raises on an error status
+                raise FtfcError(_failure(f"{what} {self.name}.{name} = {value!r}: refused by the FMU",
+                                         self.log)) from None
 
 
 def _keeps_gil(md) -> bool:
@@ -176,9 +179,19 @@ def _check_type(v, value, what: str) -> None:
         raise FtfcError(f"{what} = {value!r}: expected {expect} ({v.type} variable)")
 
 
+def _failure(what: str, log: FmuLog) -> str:
+    """``what`` failed, with the FMU's own last problem message if it logged one (without
+    the instance name our adapters start it with: ``what`` names the instance already)."""
+    problem = log.last_problem()
+    if not problem:
+        return f"{what} (the FMU logged no message)"
+    return f"{what}: {problem.removeprefix(log.instance + ': ')}"
+
+
 def _status_ok(status: int, unit: _Unit, call: str, t: float) -> None:
     if status > 1:  # fmi2OK 0, fmi2Warning 1
-        raise FtfcError(f"instance {unit.name}: {call} failed with status {status} at t = {t:.6g} s")
+        raise FtfcError(_failure(f"instance {unit.name}: {call} failed with status {status} at t = {t:.6g} s",
+                                 unit.log))
 
 
 class CoSimulation:
@@ -241,12 +254,14 @@ class CoSimulation:
             unzipdir = extract(str(path))
             fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir,
                             modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
+            log = FmuLog(name)
             try:
-                fmu.instantiate()
+                fmu.instantiate(callbacks=log.callbacks, loggingOn=True)
             except Exception:
+                log.close()
                 shutil.rmtree(unzipdir, ignore_errors=True)
-                raise FtfcError(f"instance {name}: {path} failed to instantiate") from None
-            self.units[name] = _Unit(name, path, fmu, md, unzipdir)
+                raise FtfcError(_failure(f"instance {name}: {path} failed to instantiate", log)) from None
+            self.units[name] = _Unit(name, path, fmu, md, unzipdir, log)
         for unit in self.units.values():
             unit.fmu.setupExperiment(startTime=self.system.start_time)
 
@@ -456,8 +471,7 @@ class CoSimulation:
             try:
                 unit.fmu.enterInitializationMode()
             except Exception:
-                raise FtfcError(f"instance {unit.name}: initialization failed (see the FMU's log "
-                                "message above; a parameter value is likely invalid)") from None
+                raise FtfcError(_failure(f"instance {unit.name}: initialization failed", unit.log)) from None
         previous = None
         for _ in range(max_iterations):
             for unit in self.units.values():
@@ -480,7 +494,7 @@ class CoSimulation:
             try:
                 unit.fmu.exitInitializationMode()
             except Exception:
-                raise FtfcError(f"instance {unit.name}: exitInitializationMode failed") from None
+                raise FtfcError(_failure(f"instance {unit.name}: exitInitializationMode failed", unit.log)) from None
             self._pull(unit, t0)
         self._pilot(0, t0)
         self.initialized = True
@@ -580,7 +594,7 @@ class CoSimulation:
                                 failed = (u, "fmi2Get", t_next)
             if failed is not None:
                 u, call, at = failed
-                message = f"instance {u.name}: {call}* failed at t = {at:.6g} s (see the FMU's log message)"
+                message = _failure(f"instance {u.name}: {call}* failed at t = {at:.6g} s", u.log)
                 raise SimulationError(message, self._partial(rec_names, times, data, row, stop_time, wall0, message))
             pilot(k + 1, t_next)
             if not math.isfinite(values.sum()):
@@ -612,6 +626,10 @@ class CoSimulation:
             info["stopped"] = stopped
         return info
 
+    def messages(self) -> list[str]:
+        """Every FMU log message kept so far, ``instance [Status] text``, instance by instance."""
+        return [line for unit in self.units.values() for line in unit.log.lines()]
+
     # ------------------------------------------------------------------ teardown
     def close(self) -> None:
         """Terminate and free every FMU and remove the extracted folders."""
@@ -622,6 +640,7 @@ class CoSimulation:
                 unit.fmu.freeInstance()
             except Exception:
                 pass
+            unit.log.close()
             shutil.rmtree(unit.unzipdir, ignore_errors=True)
         self.units = {}
 

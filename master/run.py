@@ -105,9 +105,12 @@ def run_scenario(scenario: Scenario | str | Path, *, controller: str | None = No
                                "parameters": params, "failure": sc.failure, "reference_tau": sc.reference_tau}
     try:
         with sim:
-            sim.initialize()
-            results = sim.run(t_stop, record_every=record_every,
-                              progress=None if quiet or not sys.stderr.isatty() else _progress_bar)
+            try:
+                sim.initialize()
+                results = sim.run(t_stop, record_every=record_every,
+                                  progress=None if quiet or not sys.stderr.isatty() else _progress_bar)
+            finally:
+                summary["fmu_messages"] = sim.messages()     # what the FMUs logged (warnings, errors)
     except SimulationError as exc:
         if exc.results is not None:
             summary.update(exc.results.info)

@@ -12,7 +12,7 @@ from ftfc.cosim import CoSimulation, SimulationError
 from ftfc.errors import FtfcError
 from ftfc.pilot import Constant, Pilot, Table
 from ftfc.system import Component, System
-from tiny.build import BROKEN_CTOR, NAN, PASS, build, build_c_pass
+from tiny.build import BROKEN_CTOR, NAN, PASS, WARN_FAIL, build, build_c_pass
 
 
 @pytest.fixture(scope="module")
@@ -25,6 +25,7 @@ def tiny(tmp_path_factory) -> dict[str, Path]:
         "ClashTwo": build(PASS, "ClashTwo", "clash", out / "two", expr="+ 2.0"),
         "Nan": build(NAN, "Nan", "tiny_nan", out, ),
         "Broken": build(BROKEN_CTOR, "Broken", "tiny_broken", out),
+        "WarnFail": build(WARN_FAIL, "WarnFail", "tiny_warn_fail", out),
     }
 
 
@@ -209,3 +210,18 @@ def test_a_master_that_fails_to_set_up_frees_what_it_loaded(fmu_dir, tmp_path, m
     with pytest.raises(FtfcError, match="instance actuators has no variable 'nope'"):
         CoSimulation(system, parameters={"actuators.nope": 1.0})
     assert len(extracted) == 2 and not any(Path(d).exists() for d in extracted)
+
+
+def test_a_failing_fmu_is_reported_in_its_own_words_and_its_messages_kept(tiny):
+    system = System("w", {"w": Component("w", tiny["WarnFail"])}, [])
+    with CoSimulation(system, step_size=0.1) as sim:
+        with pytest.raises(SimulationError, match=r"instance w: fmi2DoStep\* failed at t = 0.4 s: rotor stalled$"):
+            sim.run(1.0)
+        assert sim.messages() == ["w [Warning] gusty start", "w [Error] rotor stalled"]
+
+
+def test_a_bad_parameter_is_reported_with_the_fmus_reason(fmu_dir):
+    system = System("af", {"airframe": Component("airframe", fmu_dir / "Airframe.fmu")}, [])
+    with CoSimulation(system, parameters={"airframe.substeps": 0}) as sim:
+        with pytest.raises(FtfcError, match=r"^instance airframe: initialization failed: substeps = 0: must be >= 1$"):
+            sim.initialize()

@@ -54,6 +54,28 @@ NAN = HEADER + '''class {name}(Fmi2Slave):
         return True
 '''
 
+WARN_FAIL = HEADER + '''from pythonfmu.enums import Fmi2Status
+
+
+class {name}(Fmi2Slave):
+    """Logs a warning at its first step; at t >= 0.5 s logs an error and fails its step."""
+
+    def __init__(self, **kwargs):
+        _ctypes.pythonapi.Py_IncRef(_ctypes.py_object(globals()))
+        super().__init__(**kwargs)
+        self.y = 0.0
+        self.register_variable(Real("y", causality=Fmi2Causality.output, description="output"))
+
+    def do_step(self, t, h):
+        if t == 0.0:
+            self.log("gusty start", Fmi2Status.warning)
+        if t + h >= 0.5 - 1e-9:
+            self.log("rotor stalled", Fmi2Status.error)
+            return False
+        self.y = t
+        return True
+'''
+
 BROKEN_CTOR = HEADER + '''class {name}(Fmi2Slave):
     """Fails to instantiate after build (raises when instantiated by an importer)."""
 
