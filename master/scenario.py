@@ -24,6 +24,8 @@ FAILURE_MODES = {"none": 0, "hardover": 1, "lock": 2, "loss": 3, "floating": 4, 
 """Failure mode names (scenario files) and the actuators' failure_mode integers."""
 SURFACES = {"elevator": 0, "aileron": 1, "rudder": 2}
 FAILURE_PREFIXED = ("mode", "surface", "offset", "share", "factor", "time")
+FAILURE_OPTIONS = ("lock_at_angle", "lock_angle", "runaway_rate", "float_gain", "float_share")
+FAILURE_KEYS = {*FAILURE_PREFIXED, *FAILURE_OPTIONS}
 
 TOP_KEYS = {"name", "description", "system", "controller", "stop_time", "step_size", "coupling", "order",
             "multirate", "reference_tau", "parameters", "failure", "record", "pilot"}
@@ -160,6 +162,7 @@ def _failure(sc: Scenario, spec: Any, source: str) -> None:
     where = f"{source}: failure"
     if not isinstance(spec, dict):
         raise FtfcError(f"{where}: expected a table")
+    _unknown(spec, FAILURE_KEYS, where)
     out: dict[str, Any] = {}
     for key, value in spec.items():
         if key in ("mode", "surface"):
@@ -171,7 +174,14 @@ def _failure(sc: Scenario, spec: Any, source: str) -> None:
         else:
             raise FtfcError(f"{where}.{key} = {value!r}: expected a number or boolean")
         out[key] = value
+    if out.get("mode", 0) != 0:      # a failure needs its surface and time, no silent default
+        for key in ("surface", "time"):
+            if key not in out:
+                mode = next((n for n, i in FAILURE_MODES.items() if i == out["mode"]), out["mode"])
+                raise FtfcError(f"{where}: missing key {key!r} (a {mode} failure needs it)")
     if "time" in out:
+        if out["time"] < 0.0:
+            raise FtfcError(f"{where}.time = {spec['time']!r}: must be >= 0 s")
         sc.failure_time = float(out["time"])
     sc.failure = out
 
@@ -187,8 +197,8 @@ def _record(sc: Scenario, spec: Any, source: str) -> None:
         sc.record_interval = _number(spec["interval"], f"{where}.interval", positive=True, allow_zero=False)
     if "signals" in spec:
         sig = spec["signals"]
-        if not isinstance(sig, list) or not all(isinstance(s, str) and "." in s for s in sig):
-            raise FtfcError(f"{where}.signals: expected a list of \"instance.variable\" names")
+        if not isinstance(sig, list) or not sig or not all(isinstance(s, str) and "." in s for s in sig):
+            raise FtfcError(f"{where}.signals: expected a non-empty list of \"instance.variable\" names")
         sc.record_signals = list(sig)
 
 

@@ -39,12 +39,17 @@ def test_smoke_scenario_parses(root):
     ("[parameters]\nh0 = 3\n", r"parameters.h0: expected \"instance.variable\""),
     ("[failure]\nmode = 'explode'\n", "failure.mode = 'explode': unknown mode"),
     ("[failure]\nsurface = 'flap'\n", "failure.surface = 'flap': unknown surface"),
+    ("[failure]\nmagnitude = 0.3\n", "failure: unknown key 'magnitude'"),
+    ("[failure]\nmode = 'hardover'\ntime = 1.0\n", "failure: missing key 'surface' \\(a hardover failure"),
+    ("[failure]\nmode = 2\nsurface = 'aileron'\n", "failure: missing key 'time' \\(a lock failure"),
+    ("[failure]\nmode = 'lock'\nsurface = 'aileron'\ntime = -1.0\n", "failure.time = -1.0: must be >= 0 s"),
     ("[pilot]\nyaw = 1\n", "pilot: unknown key 'yaw'"),
     ("[pilot]\np_ref = 'fast'\n", "pilot.p_ref: expected a number"),
     ("[pilot]\np_ref = { table = [[0, 1], [2]] }\n", r"pilot.p_ref.table: expected a list of \[time, value\] pairs"),
     ("[pilot]\np_ref = { table = [[2, 1], [1, 0]] }\n", "times must be finite and non-decreasing"),
     ("[pilot]\nthrust = { table_deg = [[0, 1]] }\n", "degrees are only for"),
     ("[record]\nrate = 3\n", "record: unknown key 'rate'"),
+    ("[record]\nsignals = []\n", "record.signals: expected a non-empty list"),
     ("multirate = { identifier = 0 }\n", "multirate.identifier = 0: expected a positive integer"),
 ])
 def test_bad_scenarios_name_file_and_key(tmp_path, text, message):
