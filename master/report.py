@@ -18,6 +18,7 @@ import numpy as np
 from ftfc_fmus.common.aircraft import citation
 from ftfc_fmus.common.contract import CHANNELS
 
+from .metrics import AFTER_WINDOW, EXCURSION_WINDOW
 from .monitor_study import ASYMMETRIC, MONITORS
 from .results import write_json
 
@@ -351,6 +352,20 @@ def _coupling_table(state: dict[str, Any]) -> tuple[str, dict[str, dict[str, flo
 
 
 # ---------------------------------------------------------------------------- reading
+def _after_window(state: dict[str, Any]) -> str:
+    """How long the "after" window of the failure runs is, as text: AFTER_WINDOW, or what is
+    left of a shorter run (e.g. ``--stop-time``), from the runs' own metric windows."""
+    lengths = {round(w[1] - w[0], 6) for c in CONTROLLERS
+               for w in [state["runs"].get(_run_name(c, "failure"), {}).get("summary", {})
+                         .get("metrics", {}).get("windows", {}).get("after")] if w}
+    if not lengths:
+        return f"the {AFTER_WINDOW:g} s"
+    shortest = min(lengths)
+    if shortest >= AFTER_WINDOW - 1e-6:
+        return f"the {AFTER_WINDOW:g} s"
+    return f"the {shortest:g} s (the run ends {shortest:g} s after the failure, short of {AFTER_WINDOW:g} s)"
+
+
 def reading(state: dict[str, Any]) -> list[str]:
     """Sentences generated from the numbers (no hand-typed result)."""
     out = []
@@ -362,7 +377,7 @@ def reading(state: dict[str, Any]) -> list[str]:
         best = min(rms, key=rms.get)
         text = (
             f"After the aileron hardover, {best} tracks the roll-rate reference best: RMS roll-rate error "
-            f"{rms[best] * DEG:.2f} deg/s over the {60:g} s after the failure"
+            f"{rms[best] * DEG:.2f} deg/s over {_after_window(state)} after the failure"
         )
         if "PI" in rms and best != "PI":
             text += f", {rms['PI'] / rms[best]:.1f} times less than the classical PI ({rms['PI'] * DEG:.2f} deg/s)"
@@ -465,10 +480,10 @@ def write_report(out: Path, state: dict[str, Any]) -> Path:
         "<h2>Reading</h2><ul>" + "".join(f"<li>{html.escape(s)}</li>" for s in reading(state)) + "</ul>",
         "<h2>Handling qualities</h2>",
         _handling_table(state),
-        "<p class='note'>before: from the start to the failure time; after: the 60 s after it (nominal runs: "
-        "the same clock times). Bank excursion: largest bank change in the 10 s after the failure; peak bank "
-        "and pitch over the whole flight include the 30 deg turns. E_std and E_Cstd as in seed 001 eqs. 71-72 "
-        "(docs/metrics.md).</p>",
+        f"<p class='note'>before: from the start to the failure time; after: {_after_window(state)} after it "
+        f"(nominal runs: the same clock times). Bank excursion: largest bank change in the {EXCURSION_WINDOW:g} s "
+        "after the failure; peak bank and pitch over the whole flight include the scenario's turns. E_std and "
+        "E_Cstd as in seed 001 eqs. 71-72 (docs/metrics.md).</p>",
         "<h2>Monitor study</h2>",
         _monitor_table(state),
         "<p class='note'>Each setting re-identifies the same PI flights offline, with and without the failure. "
