@@ -40,15 +40,18 @@ PASS_LEAN = PASS + '''
                 self.x = value
 '''
 
-NAN = HEADER + '''class {name}(Fmi2Slave):
-    """Outputs NaN from t >= 0.5 s."""
-
-    def __init__(self, **kwargs):
+ONE_OUTPUT_INIT = '''    def __init__(self, **kwargs):
         _ctypes.pythonapi.Py_IncRef(_ctypes.py_object(globals()))
         super().__init__(**kwargs)
         self.y = 0.0
         self.register_variable(Real("y", causality=Fmi2Causality.output, description="output"))
+'''
+"""The constructor of the one-output templates below (the body may go on after it)."""
 
+NAN = HEADER + '''class {name}(Fmi2Slave):
+    """Outputs NaN from t >= 0.5 s."""
+
+''' + ONE_OUTPUT_INIT + '''
     def do_step(self, t, h):
         self.y = math.nan if t + h >= 0.5 - 1e-9 else t
         return True
@@ -60,12 +63,7 @@ WARN_FAIL = HEADER + '''from pythonfmu.enums import Fmi2Status
 class {name}(Fmi2Slave):
     """Logs a warning at its first step; at t >= 0.5 s logs an error and fails its step."""
 
-    def __init__(self, **kwargs):
-        _ctypes.pythonapi.Py_IncRef(_ctypes.py_object(globals()))
-        super().__init__(**kwargs)
-        self.y = 0.0
-        self.register_variable(Real("y", causality=Fmi2Causality.output, description="output"))
-
+''' + ONE_OUTPUT_INIT + '''
     def do_step(self, t, h):
         if t == 0.0:
             self.log("gusty start", Fmi2Status.warning)
@@ -79,12 +77,7 @@ class {name}(Fmi2Slave):
 BROKEN_CTOR = HEADER + '''class {name}(Fmi2Slave):
     """Fails to instantiate after build (raises when instantiated by an importer)."""
 
-    def __init__(self, **kwargs):
-        _ctypes.pythonapi.Py_IncRef(_ctypes.py_object(globals()))
-        super().__init__(**kwargs)
-        self.y = 0.0
-        self.register_variable(Real("y", causality=Fmi2Causality.output, description="output"))
-        if kwargs.get("instance_name") != "dummyInstance":
+''' + ONE_OUTPUT_INIT + '''        if kwargs.get("instance_name") != "dummyInstance":
             raise RuntimeError("cannot start")
 
     def do_step(self, t, h):
