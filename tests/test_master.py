@@ -12,7 +12,7 @@ from ftfc.cosim import CoSimulation, SimulationError
 from ftfc.errors import FtfcError
 from ftfc.pilot import Constant, Pilot, Table
 from ftfc.system import Component, System
-from tiny.build import BROKEN_CTOR, NAN, PASS, WARN_FAIL, build, build_c_pass
+from tiny.build import BROKEN_CTOR, NAN, PASS, RAISES, WARN_FAIL, build, build_c_pass
 
 
 @pytest.fixture(scope="module")
@@ -26,6 +26,7 @@ def tiny(tmp_path_factory) -> dict[str, Path]:
         "Nan": build(NAN, "Nan", "tiny_nan", out, ),
         "Broken": build(BROKEN_CTOR, "Broken", "tiny_broken", out),
         "WarnFail": build(WARN_FAIL, "WarnFail", "tiny_warn_fail", out),
+        "Raises": build(RAISES, "Raises", "tiny_raises", out),
     }
 
 
@@ -225,3 +226,13 @@ def test_a_bad_parameter_is_reported_with_the_fmus_reason(fmu_dir):
     with CoSimulation(system, parameters={"airframe.substeps": 0}) as sim:
         with pytest.raises(FtfcError, match=r"^instance airframe: initialization failed: substeps = 0: must be >= 1$"):
             sim.initialize()
+
+
+def test_an_exception_in_a_project_fmu_is_reported_with_type_and_place(tiny):
+    """pythonfmu's own report of a Python exception gives its repr at most (never where it
+    was raised); the adapter base logs type, message and place, and the master reports it."""
+    system = System("r", {"r": Component("r", tiny["Raises"])}, [])
+    with CoSimulation(system, step_size=0.05) as sim:
+        with pytest.raises(SimulationError, match=r"instance r: fmi2DoStep\* failed at t = 0.15 s: "
+                           r"ZeroDivisionError: float division by zero \(in tiny_raises.py:\d+, do_step\)$"):
+            sim.run(1.0)

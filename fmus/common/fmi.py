@@ -26,6 +26,8 @@ import copy
 import ctypes
 import functools
 import operator
+import traceback
+from pathlib import Path
 from typing import Any
 from xml.etree.ElementTree import Element, SubElement
 
@@ -95,10 +97,22 @@ def _list_getter(names: list[str]):
 def _balance_once(slave: Fmi2Slave, exc: BaseException) -> None:
     """Balance pythonfmu's release (above) for ``exc`` unless that was done already: the
     exception is tagged, so an exception passing through nested entry points (a subclass
-    calling super()) or raised by ``_check``/``_refresh`` inside one is balanced once."""
+    calling super()) or raised by ``_check``/``_refresh`` inside one is balanced once.
+
+    It is also logged once, as an error naming its type, message and where it was raised:
+    pythonfmu's own report names at most the exception's repr, never the place, and for an
+    exception in initialization mode it read "unknown error"."""
     if not getattr(exc, "_ftfc_balanced", False):
         _balance_pythonfmu_release(slave)
         exc._ftfc_balanced = True
+        if not getattr(exc, "_ftfc_logged", False):
+            exc._ftfc_logged = True
+            where = ""
+            frames = traceback.extract_tb(exc.__traceback__)
+            if frames:
+                last = frames[-1]
+                where = f" (in {Path(last.filename).name}:{last.lineno}, {last.name})"
+            slave.log(f"{slave.instance_name}: {type(exc).__name__}: {exc}{where}", Fmi2Status.error)
 
 
 def _guarded(method):
@@ -220,6 +234,7 @@ class ComponentSlave(Fmi2Slave):
             self.initialize()
         except ParameterError as exc:
             self.log(f"{self.instance_name}: {exc}", Fmi2Status.error)
+            exc._ftfc_logged = True     # the message says it all: no type and place added
             raise
         self._dirty = False
         self._initialized = True

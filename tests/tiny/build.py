@@ -74,6 +74,24 @@ class {name}(Fmi2Slave):
         return True
 '''
 
+RAISES = '''import ctypes as _ctypes
+
+from ftfc_fmus.common.fmi import ComponentSlave
+
+
+class {name}(ComponentSlave):
+    """A project-style FMU (ComponentSlave) whose model raises at t >= 0.2 s."""
+
+    def __init__(self, **kwargs):
+        _ctypes.pythonapi.Py_IncRef(_ctypes.py_object(globals()))
+        super().__init__(**kwargs)
+        self.real("y", 0.0, "output", "1", "time until the failure")
+
+    def do_step(self, t, h):
+        self.y = 1.0 / (0.2 - (t + h)) if t + h < 0.2 - 1e-9 else 1.0 / 0.0
+        return True
+'''
+
 BROKEN_CTOR = HEADER + '''class {name}(Fmi2Slave):
     """Fails to instantiate after build (raises when instantiated by an importer)."""
 
