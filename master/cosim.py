@@ -216,6 +216,8 @@ class CoSimulation:
         self.coupling = coupling
         self.pilot = pilot
         self.pilot_targets = dict(pilot_targets or {})
+        if record is not None and not list(record):
+            raise FtfcError("record: an empty list of signals (None records every signal)")
         self.record = None if record is None else list(record)
         self.units: dict[str, _Unit] = {}
         self.initialized = False
@@ -269,7 +271,9 @@ class CoSimulation:
         merged: dict[str, dict] = {n: dict(c.parameters) for n, c in system.components.items()}
         for key, value in overrides.items():
             inst, _, var = key.partition(".")
-            if inst not in self.units or not var:
+            if not var:
+                raise FtfcError(f"parameter {key!r}: expected \"instance.variable\"")
+            if inst not in self.units:
                 raise FtfcError(f"parameter {key!r}: unknown instance {inst!r} "
                                 f"(instances: {', '.join(self.units)})")
             merged[inst][var] = value
@@ -515,6 +519,8 @@ class CoSimulation:
                             f"time {t0:g} s")
         if record is None:
             record = self.record if self.record is not None else self.names + self.inames
+        elif not list(record):
+            raise FtfcError("record: an empty list of signals (None records every signal)")
         elif self.record is not None and not set(record) <= set(self.record):
             raise FtfcError("record: signals beyond those given when the master was made")
         unknown = [n for n in record if n not in self.index and n not in self.iindex]

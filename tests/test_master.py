@@ -153,6 +153,12 @@ def test_parameter_errors_name_instance_and_variable(fmu_dir):
     system = System("af", {"airframe": Component("airframe", fmu_dir / "Airframe.fmu")}, [])
     with pytest.raises(FtfcError, match="unknown instance 'wing'"):
         CoSimulation(system, parameters={"wing.span": 3.0})
+    with pytest.raises(FtfcError, match="parameter 'airframe': expected \"instance.variable\""):
+        CoSimulation(system, parameters={"airframe": 3.0})
+    with pytest.raises(FtfcError, match="record: an empty list of signals"):
+        CoSimulation(system, record=[])
+    with CoSimulation(system) as sim, pytest.raises(FtfcError, match="record: an empty list of signals"):
+        sim.run(0.1, record=[])
     with pytest.raises(FtfcError, match="instance airframe has no variable 'h00'"):
         CoSimulation(system, parameters={"airframe.h00": 3.0})
     with pytest.raises(FtfcError, match=r"airframe.substeps = 1.5: expected an integer"):
