@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import tomllib
 from pathlib import Path
@@ -93,16 +94,33 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
 
     mc = None
     if args.monte_carlo:
-        mc = {"offsets": [float(x) for x in args.mc_offsets.split(",")] if args.mc_offsets else
+        mc = {"offsets": _numbers("--mc-offsets", args.mc_offsets) if args.mc_offsets else
               [-0.35, -0.25, -0.15, -0.05, 0.05, 0.15, 0.25, 0.35],
-              "failure_times": [float(x) for x in args.mc_times.split(",")] if args.mc_times else [None]}
+              "failure_times": _numbers("--mc-times", args.mc_times) if args.mc_times else [None]}
+    if args.stop_time is not None and not 0.0 < args.stop_time < math.inf:
+        raise FtfcError(f"--stop-time {args.stop_time}: must be a positive finite time [s]")
     settings = CampaignSettings(coupling_study=not args.no_coupling_study, monte_carlo=mc,
                                 stop_time=args.stop_time, fmu_dir=Path(args.fmu_dir))
     if args.workers is not None and args.workers < 1:
         raise FtfcError(f"--workers {args.workers}: must be at least 1")
     state = run_campaign(Path(args.out), workers=args.workers, scheduler=args.scheduler, settings=settings,
                          log=(lambda m: None) if args.quiet else print)
+    if state["failed"] and args.quiet:   # failures are not progress: say them even when quiet
+        first = state["failed"][0]
+        print(f"ftfc campaign: {len(state['failed'])} job(s) failed, the first {first['name']}: {first['error']}",
+              file=sys.stderr)
     return 1 if state["failed"] else 0
+
+
+def _numbers(option: str, text: str) -> list[float]:
+    """A comma-separated list of finite numbers given to ``option``."""
+    try:
+        values = [float(x) for x in text.split(",")]
+    except ValueError:
+        raise FtfcError(f"{option} {text!r}: expected comma-separated numbers") from None
+    if not all(math.isfinite(v) for v in values):
+        raise FtfcError(f"{option} {text!r}: every number must be finite")
+    return values
 
 
 def make_parser() -> argparse.ArgumentParser:
