@@ -29,16 +29,20 @@ def _cmd_build(args: argparse.Namespace) -> int:
 
 
 def _cmd_validate(args: argparse.Namespace) -> int:
-    from .validate import validate_file
+    from .validate import validate_file, validate_system
 
     bad = 0
     for path in args.fmus:
-        problems = validate_file(Path(path))
-        if problems:
-            bad += 1
-            print(f"{path}: FAIL: {len(problems)} problem(s): " + "; ".join(problems))
+        if path.lower().endswith(".ssp"):
+            verdicts = {f"{path}: {part}": problems for part, problems in validate_system(Path(path)).items()}
         else:
-            print(f"{path}: OK")
+            verdicts = {path: validate_file(Path(path))}
+        for what, problems in verdicts.items():
+            if problems:
+                bad += 1
+                print(f"{what}: FAIL: {len(problems)} problem(s): " + "; ".join(problems))
+            else:
+                print(f"{what}: OK")
     return 1 if bad else 0
 
 
@@ -164,8 +168,8 @@ def make_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(func=_cmd_campaign)
 
-    p = sub.add_parser("validate", help="validate FMUs (fmpy + interface checks)")
-    p.add_argument("fmus", nargs="+")
+    p = sub.add_parser("validate", help="validate FMUs (fmpy + interface checks) and SSP archives")
+    p.add_argument("fmus", nargs="+", help="FMU files, or .ssp archives (every FMU inside and the system)")
     p.set_defaults(func=_cmd_validate)
 
     p = sub.add_parser("trim", help="print the level trim of the airframe")

@@ -158,6 +158,26 @@ def _keeps_gil(md) -> bool:
     return (md.generationTool or "").startswith("PythonFMU")
 
 
+def _release_pythonfmu_state(unit: _Unit) -> None:
+    """Drop a pythonfmu library's process-wide interpreter state now (its exported
+    ``finalizePythonInterpreter``), after its instance is freed.
+
+    pythonfmu 0.7 keeps that state in a function-static shared_ptr which the C++ exit
+    handlers destroy at process exit; the library's destructor then resets the destroyed
+    shared_ptr again and releases its control block a second time (valgrind: an invalid
+    read in finalizePythonInterpreter of a block freed at exit). Usually harmless, now and
+    then "corrupted double-linked list" and an abort after the program's last line. Reset
+    here, the shared_ptr is empty when the exit handlers and the destructor see it. A live
+    instance keeps its own reference, so resetting early never pulls the state from under
+    one."""
+    if not _keeps_gil(unit.md):   # not a pythonfmu FMU
+        return
+    finalize = getattr(unit.fmu.dll, "finalizePythonInterpreter", None)
+    if finalize is not None:
+        finalize.restype = None
+        finalize()                # (CDLL: the GIL is released while its worker thread stops)
+
+
 def _unconverted(cfunc, keep_gil: bool):
     """The C function with no argtypes (callers pass ctypes objects), returning an int;
     called holding the GIL if ``keep_gil`` (saves a release/re-acquire per call), else like
@@ -643,7 +663,9 @@ class CoSimulation:
             try:
                 if self.initialized:
                     unit.fmu.terminate()
-                unit.fmu.freeInstance()
+                unit.fmu.fmi2FreeInstance(unit.fmu.component)
+                _release_pythonfmu_state(unit)
+                unit.fmu.freeLibrary()
             except Exception:
                 pass
             unit.log.close()

@@ -1,4 +1,5 @@
-"""``ftfc validate``: fmpy's validation plus the project's own interface checks."""
+"""``ftfc validate``: fmpy's validation plus the project's own interface checks, for FMUs and
+for SSP system archives (every FMU inside, then the system loaded as the master loads it)."""
 
 from __future__ import annotations
 
@@ -33,3 +34,26 @@ def validate_file(path: Path) -> list[str]:
     if problems:
         return problems
     return interface_problems(path)
+
+
+def validate_system(path: Path) -> dict[str, list[str]]:
+    """Problems of an SSP archive: one entry per bundled FMU (``instance (file)``) and one for
+    the system itself (``system``): the master's load-time checks of the connections (both
+    ends exist, same type and unit), the roles and the parameter names, then an
+    initialization, in which the FMUs check the parameter values."""
+    from .cosim import CoSimulation
+    from .errors import FtfcError
+    from .system import read_ssp
+
+    try:
+        system = read_ssp(path)
+    except FtfcError as exc:
+        return {"system": [str(exc)]}
+    out = {f"{name} ({comp.fmu.name})": validate_file(comp.fmu) for name, comp in system.components.items()}
+    try:
+        with CoSimulation(system) as sim:
+            sim.initialize()      # the FMUs check their parameter values here
+        out["system"] = []
+    except FtfcError as exc:
+        out["system"] = [str(exc)]
+    return out

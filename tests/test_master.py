@@ -242,3 +242,20 @@ def test_an_exception_in_a_project_fmu_is_reported_with_type_and_place(tiny):
         with pytest.raises(SimulationError, match=r"instance r: fmi2DoStep\* failed at t = 0.15 s: "
                            r"ZeroDivisionError: float division by zero \(in tiny_raises.py:\d+, do_step\)$"):
             sim.run(1.0)
+
+
+def test_close_releases_each_pythonfmu_librarys_state(fmu_dir, monkeypatch):
+    """close() frees each instance, then calls its library's finalizePythonInterpreter (the
+    workaround for pythonfmu 0.7's double release at process exit; the process-level check
+    is tests/test_exit_cleanup.py, under valgrind)."""
+    import ftfc.cosim as cosim
+
+    released = []
+    real = cosim._release_pythonfmu_state
+    monkeypatch.setattr(cosim, "_release_pythonfmu_state", lambda unit: released.append(unit.name) or real(unit))
+    system = System("two", {"airframe": Component("airframe", fmu_dir / "Airframe.fmu"),
+                            "actuators": Component("actuators", fmu_dir / "Actuators.fmu")}, [])
+    with CoSimulation(system) as sim:
+        sim.initialize()
+        sim.run(0.05)
+    assert released == ["airframe", "actuators"]
