@@ -59,3 +59,28 @@ def test_cli_validate_verdict_per_fmu(fmu_dir, tmp_path):
     lines = res.stdout.strip().splitlines()
     assert res.returncode == 1 and len(lines) == 2
     assert lines[0].endswith(": OK") and "FAIL" in lines[1]
+
+
+def test_cli_validate_an_ssp_checks_its_fmus_and_the_system(fmu_dir, tmp_path):
+    import re
+
+    ssp = fmu_dir.parent / "citation.ssp"
+    _ftfc("build", "--out", str(fmu_dir), "--quiet")          # (re)writes build/citation.ssp
+    res = _ftfc("validate", str(ssp))
+    lines = res.stdout.strip().splitlines()
+    assert res.returncode == 0 and len(lines) == 5 and all(line.endswith(": OK") for line in lines), res.stdout
+    assert lines[-1] == f"{ssp}: system: OK"
+    # the same archive with the initial airspeed below stall: the FMUs are fine, the system is not
+    bad = tmp_path / "slow.ssp"
+    with zipfile.ZipFile(ssp) as src, zipfile.ZipFile(bad, "w") as dst:
+        for name in src.namelist():
+            data = src.read(name)
+            if name == "SystemStructure.ssd":
+                data, n = re.subn(rb'(<ssv:Parameter name="V0">\s*<ssv:Real value=")[^"]*', rb"\g<1>5.0", data)
+                assert n == 1
+            dst.writestr(name, data)
+    res = _ftfc("validate", str(bad))
+    lines = res.stdout.strip().splitlines()
+    assert res.returncode == 1 and all(line.endswith(": OK") for line in lines[:-1])
+    assert lines[-1].startswith(f"{bad}: system: FAIL: 1 problem(s): instance airframe: initialization failed")
+    assert "below stall" in lines[-1]
