@@ -48,11 +48,11 @@ def _cmd_validate(args: argparse.Namespace) -> int:
 
 def _cmd_trim(args: argparse.Namespace) -> int:
     from ftfc_fmus.airframe.model import AirframeModel
-    from ftfc_fmus.airframe.trim import TrimError, trim
+    from ftfc_fmus.airframe.trim import trim
 
     try:
         t = trim(AirframeModel(mass=args.mass), args.altitude, args.airspeed)
-    except (TrimError, ValueError) as exc:   # ValueError: a bad --mass
+    except ValueError as exc:   # TrimError, or AirframeModel's bad --mass
         raise FtfcError(f"trim: {exc}") from None
     print(f"trim at {t.altitude:g} m / {t.airspeed:g} m/s: alpha {t.alpha:.4f} rad, "
           f"de {t.de:.4f} rad, thrust {t.thrust:.1f} N")

@@ -151,11 +151,16 @@ class _Unit:
                                          self.log)) from None
 
 
+def _is_pythonfmu(md) -> bool:
+    """True for FMUs made with pythonfmu (they run their model in this process's Python)."""
+    return (md.generationTool or "").startswith("PythonFMU")
+
+
 def _keeps_gil(md) -> bool:
     """True for FMUs that run their model in this process's Python (pythonfmu): calling them
     without releasing the GIL saves a release/re-acquire per call; any other FMU is called
     like fmpy does (GIL released, so it may run its own threads)."""
-    return (md.generationTool or "").startswith("PythonFMU")
+    return _is_pythonfmu(md)
 
 
 def _release_pythonfmu_state(unit: _Unit) -> None:
@@ -170,7 +175,7 @@ def _release_pythonfmu_state(unit: _Unit) -> None:
     here, the shared_ptr is empty when the exit handlers and the destructor see it. A live
     instance keeps its own reference, so resetting early never pulls the state from under
     one."""
-    if not _keeps_gil(unit.md):   # not a pythonfmu FMU
+    if not _is_pythonfmu(unit.md):
         return
     finalize = getattr(unit.fmu.dll, "finalizePythonInterpreter", None)
     if finalize is not None:
@@ -183,6 +188,16 @@ def _unconverted(cfunc, keep_gil: bool):
     called holding the GIL if ``keep_gil`` (saves a release/re-acquire per call), else like
     fmpy (GIL released)."""
     return (PYFUNCTYPE if keep_gil else CFUNCTYPE)(c_int)(cast(cfunc, c_void_p).value)
+
+
+def _record_list(record) -> list[str] | None:
+    """A record argument as a list (None: every signal); an empty one is refused."""
+    if record is None:
+        return None
+    record = list(record)
+    if not record:
+        raise FtfcError("record: an empty list of signals (None records every signal)")
+    return record
 
 
 def _check_type(v, value, what: str) -> None:
@@ -236,9 +251,7 @@ class CoSimulation:
         self.coupling = coupling
         self.pilot = pilot
         self.pilot_targets = dict(pilot_targets or {})
-        if record is not None and not list(record):
-            raise FtfcError("record: an empty list of signals (None records every signal)")
-        self.record = None if record is None else list(record)
+        self.record = _record_list(record)
         self.units: dict[str, _Unit] = {}
         self.initialized = False
         try:
@@ -537,10 +550,9 @@ class CoSimulation:
         if n_steps < 1 or abs(t0 + n_steps * h - stop_time) > 1e-9 * max(1.0, abs(stop_time)):
             raise FtfcError(f"stop time {stop_time:g} s: not a whole number of {h:g} s steps after the start "
                             f"time {t0:g} s")
+        record = _record_list(record)
         if record is None:
             record = self.record if self.record is not None else self.names + self.inames
-        elif not list(record):
-            raise FtfcError("record: an empty list of signals (None records every signal)")
         elif self.record is not None and not set(record) <= set(self.record):
             raise FtfcError("record: signals beyond those given when the master was made")
         unknown = [n for n in record if n not in self.index and n not in self.iindex]

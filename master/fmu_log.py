@@ -72,10 +72,15 @@ class FmuLog:
 
     def lines(self) -> list[str]:
         """Every kept message as ``instance [Status] text`` (for the run summary)."""
-        out = [f"{self.instance} [{STATUS[s] if 0 <= s < len(STATUS) else s}] {text}" for s, text in self.messages]
+        out = [f"{self.instance} [{_label(s)}] {text}" for s, text in self.messages]
         if self.dropped:
             out.insert(0, f"{self.instance}: {self.dropped} older message(s) not kept")
         return out
+
+
+def _label(status: int) -> str:
+    """The name of an FMI status (the number itself if it is not one)."""
+    return STATUS[status] if 0 <= status < len(STATUS) else str(status)
 
 
 _KEYS = itertools.count(1)
@@ -87,8 +92,7 @@ def _dispatch(environment, instance_name: bytes, status: int, category: bytes, m
     if log is not None:
         log.add(status, message)
     else:   # an FMU with fmpy's default callbacks
-        label = STATUS[status] if 0 <= status < len(STATUS) else str(status)
-        print(f"[{label.upper()}] {message.decode('utf-8', 'replace')}")
+        print(f"[{_label(status).upper()}] {message.decode('utf-8', 'replace')}")
 
 
 _LOGGER = fmi2CallbackLoggerTYPE(_dispatch)

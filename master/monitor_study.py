@@ -31,6 +31,8 @@ import numpy as np
 from ftfc_fmus.common.aircraft import citation
 from ftfc_fmus.common.contract import CHANNELS
 
+from .pilot import TIME_EPS
+
 ASYMMETRIC = ("L", "N", "Y")
 SYMMETRIC = ("X", "Z", "M")
 LAMBDAS = (0.99, 0.995, 0.999, 1.0)
@@ -44,7 +46,7 @@ def settling_time(time: np.ndarray, estimate: np.ndarray, target: float, after: 
     """Time from ``after`` [s] until ``estimate`` enters |estimate - target| <= band |target|
     and stays there to the end of the record; None if it is outside at the end."""
     t = np.asarray(time, dtype=float)
-    outside = (np.abs(np.asarray(estimate, dtype=float) - target) > band * abs(target)) & (t >= after - 1e-9)
+    outside = (np.abs(np.asarray(estimate, dtype=float) - target) > band * abs(target)) & (t >= after - TIME_EPS)
     if outside[-1]:
         return None
     last_out = np.flatnonzero(outside)
@@ -83,9 +85,9 @@ def score(ident: dict[str, np.ndarray], failure_time: float, cruise: tuple[float
         resets = ident[f"resets_{c}"]
         inc = np.flatnonzero(np.diff(resets) > 0) + 1  # samples where the count went up
         times = t[inc]
-        after = times[times >= failure_time - 1e-9]
+        after = times[times >= failure_time - TIME_EPS]
         delays[c] = float(after[0] - failure_time) if len(after) else None
-        false_alarms += int(np.sum((times > calibration_end) & (times < failure_time - 1e-9)))
+        false_alarms += int(np.sum((times > calibration_end) & (times < failure_time - TIME_EPS)))
         if cruise is not None:
             false_alarms += int(np.sum((times >= cruise[0]) & (times <= cruise[1])))
         if c in SYMMETRIC:
@@ -96,9 +98,9 @@ def score(ident: dict[str, np.ndarray], failure_time: float, cruise: tuple[float
             inc = np.flatnonzero(np.diff(nominal[f"resets_{c}"]) > 0) + 1
             nominal_alarms += int(np.sum(nominal["time"][inc] > calibration_end))
     false_alarms += nominal_alarms
-    truth = citation().aero["Cl_da"]
-    cl_da_error = abs(ident["Cl_da"][-1] - 0.5 * truth) / abs(0.5 * truth)
-    cl_da_settle = settling_time(t, ident["Cl_da"], 0.5 * truth, failure_time)
+    failed_cl_da = 0.5 * citation().aero["Cl_da"]     # eq. 1.4: half the aileron acts
+    cl_da_error = abs(ident["Cl_da"][-1] - failed_cl_da) / abs(failed_cl_da)
+    cl_da_settle = settling_time(t, ident["Cl_da"], failed_cl_da, failure_time)
     detected = [c for c in ASYMMETRIC if delays[c] is not None]
     return {"delays": delays, "false_alarms": false_alarms, "nominal_false_alarms": nominal_alarms,
             "detected": detected,

@@ -19,7 +19,7 @@ from ftfc_fmus.common.aircraft import citation
 from ftfc_fmus.common.contract import CHANNELS
 
 from .metrics import AFTER_WINDOW, EXCURSION_WINDOW
-from .monitor_study import ASYMMETRIC, MONITORS
+from .monitor_study import ASYMMETRIC, MONITORS, SETTLE_BAND
 from .results import write_json
 
 DEG = 180.0 / math.pi
@@ -326,7 +326,7 @@ def _monitor_table(state: dict[str, Any]) -> str:
             "delay Z [s]",
             "delay M [s]",
             "false alarms",
-            "Cl_da within 5 % after [s]",
+            f"Cl_da within {SETTLE_BAND * 100:g} % after [s]",
             "Cl_da error at the end [%]",
             "selected",
         ],
@@ -416,9 +416,10 @@ def reading(state: dict[str, Any]) -> list[str]:
                 f"The monitor study selects the {MONITORS[sel['monitor']]} monitor with forgetting factor "
                 f"{sel['lambda']:g}: it detects the failure in channels {', '.join(s['detected']) or 'none'} "
                 f"(L after {_fmt(s['delays'].get('L'), 1.0, 2)} s) with {s['false_alarms']} false alarm(s)"
-                + (f"; its Cl_da estimate is within 5 % of the failed aileron's {s['cl_da_settle']:.2f} s after "
-                   "the failure." if s.get("cl_da_settle") is not None else
-                   "; its Cl_da estimate is not within 5 % of the failed aileron's at the end of the run.")
+                + (f"; its Cl_da estimate is within {SETTLE_BAND * 100:g} % of the failed aileron's "
+                   f"{s['cl_da_settle']:.2f} s after the failure." if s.get("cl_da_settle") is not None else
+                   f"; its Cl_da estimate is not within {SETTLE_BAND * 100:g} % of the failed aileron's at the end "
+                   "of the run.")
             )
     if state.get("coupling"):
         _, values = _coupling_table(state)
@@ -491,7 +492,8 @@ def write_report(out: Path, state: dict[str, Any]) -> Path:
         "after it, or any after calibration in the no-failure flight) that "
         "detect L, N and Y, the smallest sum of L, N, Y detection delays; ties by the Cl_da error, then the "
         "lower monitor number and the larger lambda. Cl_da is scored against half its truth value (eq. 1.4): "
-        "the time after the failure from which it stays within 5 %, and its error at the end of the run.</p>",
+        f"the time after the failure from which it stays within {SETTLE_BAND * 100:g} %, and its error at the end of "
+        "the run.</p>",
         "<h2>INDI control derivatives (from the ANDI no-failure run's final estimates)</h2>"
         + _table(
             ["derivative", "value [1/rad]", "truth [1/rad]"],
