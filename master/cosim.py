@@ -538,9 +538,15 @@ class CoSimulation:
 
     # ------------------------------------------------------------------ stepping
     def run(self, stop_time: float, record: list[str] | None = None, record_every: int = 1,
-            progress: Callable[[float], None] | None = None) -> Results:
+            progress: Callable[[float], None] | None = None,
+            on_step: Callable[[int, float], bool | None] | None = None) -> Results:
         """Step from the start time to ``stop_time``; record ``record`` (default: every
-        signal, Real ones first) every ``record_every`` steps."""
+        signal, Real ones first) every ``record_every`` steps.
+
+        ``on_step(k, t)``, if given, is called after every communication step, once the
+        outputs and the pilot of point k (time t) are in the signal store and the row is
+        recorded: a live pilot paces the run to the wall clock there. If it returns False
+        the run ends at t (``info["ended_early"]`` is t)."""
         if not (isinstance(stop_time, (int, float)) and math.isfinite(stop_time) and stop_time > self.t0):
             raise FtfcError(f"stop time {stop_time!r}: must be a finite time after the start time {self.t0}")
         if not self.initialized:
@@ -647,6 +653,10 @@ class CoSimulation:
                 row += 1
             if progress is not None and (k + 1) % report_every == 0:
                 progress((k + 1) / n_steps)
+            if on_step is not None and on_step(k + 1, t_next) is False:
+                info = self._info(stop_time, wall0, row)
+                info["ended_early"] = t_next
+                return Results(rec_names, times[:row], data[:row], info)
         return Results(rec_names, times[:row], data[:row], self._info(stop_time, wall0, row))
 
     def _partial(self, names, times, data, row, stop_time, wall0, message) -> Results:

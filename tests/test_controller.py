@@ -25,11 +25,11 @@ from ftfc_fmus.controller.andi import (
     EffectivenessGuard,
     EngageConfig,
     GuardConfig,
-    accel_terms,
 )
 from ftfc_fmus.controller.common import CommonConfig, ControllerInputs, coordination_yaw_rate
 from ftfc_fmus.controller.indi import INDIConfig, INDILaw, expm2, lowpass_filter
 from ftfc_fmus.controller.pi import PIGains, PILaw
+from ftfc_fmus.controller.rotational import accel_terms
 
 DEG = H.DEG
 ROOT = Path(__file__).resolve().parent.parent

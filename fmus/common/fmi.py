@@ -35,6 +35,7 @@ from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Intege
 from pythonfmu.enums import Fmi2Status
 
 from .contract import DISCRETE, SIGNALS
+from .parameters import Param
 
 # Base-unit exponents (kg, m, s, A, K, mol, cd, rad) and factor of every unit the project uses.
 UNITS: dict[str, dict[str, float]] = {
@@ -207,6 +208,19 @@ class ComponentSlave(Fmi2Slave):
                 tunable: bool = False) -> None:
         """Declare a Boolean variable."""
         self._declare(Boolean, name, bool(start), causality, description, None, tunable)
+
+    def declare_parameters(self, table: dict[str, Param]) -> None:
+        """Declare every parameter of a table (``parameters.Param`` rows, e.g. from
+        ``parameters.parameters_of(SomeConfig)``), in table order."""
+        for name, (kind, default, unit, text) in table.items():
+            if kind == "Real":
+                self.real(name, default, "parameter", unit, text)
+            elif kind == "Integer":
+                self.integer(name, default, "parameter", text)
+            elif kind == "Boolean":
+                self.boolean(name, default, "parameter", text)
+            else:
+                raise ValueError(f"parameter {name!r}: unknown FMI type {kind!r}")
 
     def signal(self, name: str, causality: str, start: float | int | bool = 0.0) -> None:
         """Declare a signal of the contract (``contract.SIGNALS``/``DISCRETE``) by name:

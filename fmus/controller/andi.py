@@ -47,6 +47,7 @@ from ..common.aircraft import Aircraft
 from ..common.atmosphere import density
 from .common import V_MIN, CommonConfig, RateLaw, check_gain
 from .pi import PIGains, pi_surfaces
+from .rotational import virtual_control
 
 GUARDED = ("Cl_da", "Cm_de", "Cn_dr", "Cl_dr", "Cn_da")
 """Control derivatives the inversion divides by (primary first, then cross terms)."""
@@ -174,35 +175,6 @@ class EffectivenessGuard:
         return l_da, n_dr, Cl_dr, Cn_da
 
 
-def accel_terms(est: dict[str, float], aircraft: Aircraft, V: float, alpha: float, beta: float,
-                p: float, q: float, r: float, h: float) -> tuple[list[float], list[list[float]]]:
-    """a(x) [rad/s2] and b(x) [rad/s2 per rad, columns da, de, dr] of eq. 1.14 from
-    estimates ``est`` (a clear reference implementation; the law inlines the same sums)."""
-    ac = aircraft
-    V = max(V, V_MIN)
-    qS = 0.5 * density(h) * V * V * ac.S
-    ph, qh, rh = p * ac.b / (2 * V), q * ac.c / V, r * ac.b / (2 * V)
-    Lx = qS * ac.b * (est["Cl_0"] + est["Cl_b"] * beta + est["Cl_p"] * ph + est["Cl_r"] * rh)
-    Mx = qS * ac.c * (est["Cm_0"] + est["Cm_a"] * alpha + est["Cm_q"] * qh)
-    Nx = qS * ac.b * (est["Cn_0"] + est["Cn_b"] * beta + est["Cn_p"] * ph + est["Cn_r"] * rh)
-    Ixx, Iyy, Izz, Ixz = ac.Ixx, ac.Iyy, ac.Izz, ac.Ixz
-    hx, hy, hz = Ixx * p - Ixz * r, Iyy * q, -Ixz * p + Izz * r
-    m = (Lx - (q * hz - r * hy), Mx - (r * hx - p * hz), Nx - (p * hy - q * hx))
-    G = [[qS * ac.b * est["Cl_da"], 0.0, qS * ac.b * est["Cl_dr"]],
-         [0.0, qS * ac.c * est["Cm_de"], 0.0],
-         [qS * ac.b * est["Cn_da"], 0.0, qS * ac.b * est["Cn_dr"]]]
-    inv = _inertia_inverse(ac)
-    a = [sum(inv[i][j] * m[j] for j in range(3)) for i in range(3)]
-    b = [[sum(inv[i][k] * G[k][j] for k in range(3)) for j in range(3)] for i in range(3)]
-    return a, b
-
-
-def _inertia_inverse(ac: Aircraft) -> list[list[float]]:
-    gamma = ac.Ixx * ac.Izz - ac.Ixz * ac.Ixz
-    return [[ac.Izz / gamma, 0.0, ac.Ixz / gamma], [0.0, 1.0 / ac.Iyy, 0.0],
-            [ac.Ixz / gamma, 0.0, ac.Ixx / gamma]]
-
-
 class ANDILaw(RateLaw):
     """ANDI rate control with PI fallback before engagement, reading the identifier's
     estimates (attributes named like ``MOMENT_ESTIMATES``) from the inputs each step."""
@@ -266,13 +238,8 @@ class ANDILaw(RateLaw):
             else:
                 return pi_surfaces(self.pi_gains, s.de_trim, e_p, e_q, e_r, self.i_p, self.i_q, self.i_r)
             # the rate errors are unchanged; integrators are now zero
-        g = self.gains
-        vp = g.kp_p * e_p + g.ki_p * self.i_p
-        vq = g.kp_q * e_q + g.ki_q * self.i_q
-        vr = g.kp_r * e_r + g.ki_r * self.i_r
-        if g.feedforward:
-            vp += self.pdot_c
-            vq += self.qdot_c
+        vp, vq, vr = virtual_control(self.gains, e_p, e_q, e_r, self.i_p, self.i_q, self.i_r,
+                                     self.pdot_c, self.qdot_c)
         cmd = self.invert(s, vp, vq, vr)
         if cmd is None:
             return self._cmd

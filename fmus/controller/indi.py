@@ -35,6 +35,7 @@ from dataclasses import dataclass, field
 from ..common.aircraft import Aircraft, citation
 from ..common.atmosphere import density
 from .common import V_MIN, CommonConfig, RateLaw, check_gain
+from .rotational import virtual_control
 
 DERIVATIVES = ("Cl_da", "Cl_dr", "Cm_de", "Cn_da", "Cn_dr")
 """The fixed control derivatives of INDI (names of the identifier's estimates)."""
@@ -187,13 +188,8 @@ class INDILaw(RateLaw):
     def _surfaces(self, s, t: float, h: float, e_p: float, e_q: float,
                   e_r: float) -> tuple[float, float, float]:
         self._filter(s, h)
-        g = self.gains
-        vp = g.kp_p * e_p + g.ki_p * self.i_p
-        vq = g.kp_q * e_q + g.ki_q * self.i_q
-        vr = g.kp_r * e_r + g.ki_r * self.i_r
-        if g.feedforward:
-            vp += self.pdot_c
-            vq += self.qdot_c
+        vp, vq, vr = virtual_control(self.gains, e_p, e_q, e_r, self.i_p, self.i_q, self.i_r,
+                                     self.pdot_c, self.qdot_c)
         pd0, qd0, rd0 = self.wdot0
         ddp, ddq, ddr = vp - pd0, vq - qd0, vr - rd0
         ac = self.aircraft

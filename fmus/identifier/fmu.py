@@ -30,13 +30,7 @@ class Identifier(ComponentSlave):
 
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
-        for name, (kind, default, unit, text) in PARAMETERS.items():
-            if kind == "Real":
-                self.real(name, default, "parameter", unit, text)
-            elif kind == "Integer":
-                self.integer(name, default, "parameter", text)
-            else:
-                self.boolean(name, default, "parameter", text)
+        self.declare_parameters(PARAMETERS)
         for name in IDENTIFIER_INPUTS:
             self.signal(name, "input")
         for name in IDENTIFIER_OUTPUTS:

@@ -26,6 +26,7 @@ import numpy as np
 
 from ..common.aircraft import citation
 from ..common.contract import CHANNELS, ESTIMATES
+from ..common.parameters import Param
 from .monitors import MONITOR_NAMES, InnovationMonitors
 from .reconstruction import CHANNEL_NAMES, NPAR, constants, measurements_into, reconstruction_constants
 from .rls import BatchRLS
@@ -77,7 +78,7 @@ def _parameters() -> dict[str, tuple[str, Any, str | None, str]]:
     return table
 
 
-PARAMETERS: dict[str, tuple[str, Any, str | None, str]] = _parameters()
+PARAMETERS: dict[str, Param] = {name: Param(*row) for name, row in _parameters().items()}
 """Every identifier setting: name -> (FMI type, default, unit, description)."""
 
 REPORT_KINDS = ("innov", "metric", "threshold", "acorr", "mavg", "var")
