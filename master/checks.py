@@ -1,4 +1,9 @@
-"""Checks made before any FMU is loaded: bundled Python modules and interface roles."""
+"""Checks made before any FMU is loaded: bundled Python modules and interface roles.
+
+The module check is the engine's (any pythonfmu FMU can clash); the role checks are the
+project's policy, applied by the run layer (``ftfc.run.cosimulation``) to a system whose
+instances are named by role (airframe, actuators, identifier, controller).
+"""
 
 from __future__ import annotations
 
@@ -72,3 +77,30 @@ def check_role(instance: str, path: Path) -> None:
     if missing:
         raise FtfcError(f"{role} FMU {path}: missing required output {missing[0]}"
                         + (f" (and {len(missing) - 1} more)" if len(missing) > 1 else ""))
+
+
+def _description(path: Path):
+    """The model description of an FMU file, or None if it cannot be read (the engine says
+    why when it loads the file)."""
+    try:
+        return read_model_description(str(path), validate=False)
+    except Exception:
+        return None
+
+
+def check_roles(components: dict[str, Path], connections: list[tuple[str, str, str, str]],
+                pilot_targets: dict[str, tuple[str, str]], set_by_name: set[tuple[str, str]]) -> None:
+    """Every FMU serving a role has the role's required outputs, and no role FMU has an
+    input outside the contract that nothing feeds (a connection, the pilot or a parameter
+    value in ``set_by_name``, as (instance, variable))."""
+    descriptions = {name: _description(path) for name, path in components.items() if path.is_file()}
+    fed = {(c[2], c[3]) for c in connections} | set(pilot_targets.values()) | set_by_name
+    for name, md in descriptions.items():
+        if md is None or name not in ROLES:
+            continue
+        check_role(name, components[name])
+        allowed = set(ROLES[name][0])
+        for v in md.modelVariables:
+            if v.causality == "input" and v.name not in allowed and (name, v.name) not in fed:
+                raise FtfcError(f"{name} FMU {components[name]}: input {v.name!r} is outside the contract "
+                                "and nothing feeds it")

@@ -18,13 +18,23 @@ from typing import Any
 from ftfc_fmus.common.contract import PILOT_TARGETS
 
 from .build import DEFAULT_OUT, build_all
+from .checks import check_roles
 from .cosim import CoSimulation, Results, SimulationError
 from .errors import FtfcError
 from .metrics import compute_metrics
 from .pilot import Pilot
 from .results import write_csv, write_plots, write_summary
 from .scenario import Scenario, load_scenario
-from .system import Component, System, default_system, prune_connections, read_ssp, resolve_controller
+from .system import (
+    INIT_BINDINGS,
+    Component,
+    System,
+    coupling_order,
+    default_system,
+    prune_connections,
+    read_ssp,
+    resolve_controller,
+)
 
 
 @dataclass
@@ -51,6 +61,27 @@ def make_system(scenario: Scenario, fmu_dir: Path, controller: str | None = None
                 "controller", resolve_controller(ctrl, fmu_dir), system.components["controller"].parameters)
     prune_connections(system)
     return system
+
+
+def cosimulation(system: System, *, step_size: float | None = None, coupling: str = "jacobi",
+                 order: list[str] | None = None, multirate: dict[str, int] | None = None,
+                 parameters: dict[str, Any] | None = None, pilot=None,
+                 record: list[str] | None = None) -> CoSimulation:
+    """The engine for a system of the project's roles, with the project's policy applied:
+    the role checks (``checks.check_roles``), the pilot feeding ``PILOT_TARGETS``, the
+    Gauss-Seidel order with the controller first (``system.coupling_order``) unless ``order``
+    is given, and the actuators starting at the airframe's trim (``system.INIT_BINDINGS``).
+    ``step_size`` defaults to the system's."""
+    params = dict(parameters or {})
+    set_by_name = {(n, k) for n, c in system.components.items() for k in c.parameters}
+    set_by_name |= {tuple(key.split(".", 1)) for key in params if "." in key}
+    check_roles({n: c.fmu for n, c in system.components.items()}, list(system.connections),
+                PILOT_TARGETS if pilot is not None else {}, set_by_name)
+    if order is None and coupling == "gauss-seidel":
+        order = coupling_order(system, PILOT_TARGETS if pilot is not None else {})
+    return CoSimulation(system, step_size=system.step_size if step_size is None else step_size,
+                        coupling=coupling, order=order, multirate=multirate, parameters=params, pilot=pilot,
+                        pilot_targets=PILOT_TARGETS, record=record, init_bindings=INIT_BINDINGS)
 
 
 def _progress_bar(fraction: float) -> None:
@@ -96,9 +127,8 @@ def run_scenario(scenario: Scenario | str | Path, *, controller: str | None = No
             out_dir.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
             raise FtfcError(f"output folder {out_dir}: cannot be created ({exc.strerror})") from None
-    sim = CoSimulation(system, step_size=h, coupling=coupling or sc.coupling, order=sc.order,
-                       multirate=sc.multirate, parameters=params, pilot=Pilot(sc.pilot),
-                       pilot_targets=PILOT_TARGETS, record=signals)
+    sim = cosimulation(system, step_size=h, coupling=coupling or sc.coupling, order=sc.order,
+                       multirate=sc.multirate, parameters=params, pilot=Pilot(sc.pilot), record=signals)
     summary: dict[str, Any] = {"scenario": sc.name, "source": sc.source, "description": sc.description,
                                "controller": str(system.components["controller"].fmu)
                                if "controller" in system.components else None,

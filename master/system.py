@@ -67,6 +67,20 @@ class System:
     source: Path | None = None
 
 
+def coupling_order(system: System, pilot_targets: dict[str, tuple[str, str]]) -> list[str]:
+    """The project's Gauss-Seidel order: the pilot's commands reach the loops first (the
+    controller, then the other instances the pilot feeds), then along the connections."""
+    from .cosim import derived_order
+
+    fed = {inst for inst, _ in pilot_targets.values()}
+    start = [n for n in system.components if n in fed]
+    if "controller" in start:
+        start.remove("controller")
+        start.insert(0, "controller")
+    edges = [(src, dst) for src, _, dst, _ in system.connections]
+    return derived_order(list(system.components), edges, start)
+
+
 def default_system(fmu_dir: Path, controller: str = "PI") -> System:
     """The project's Citation system from the FMUs in ``fmu_dir``."""
     comps = {name: Component(name, fmu_dir / f"{ident}.fmu") for name, ident in COMPONENT_FMUS.items()}

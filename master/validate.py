@@ -41,8 +41,8 @@ def validate_system(path: Path) -> dict[str, list[str]]:
     the system itself (``system``): the master's load-time checks of the connections (both
     ends exist, same type and unit), the roles and the parameter names, then an
     initialization, in which the FMUs check the parameter values."""
-    from .cosim import CoSimulation
     from .errors import FtfcError
+    from .run import cosimulation
     from .system import read_ssp
 
     try:
@@ -51,7 +51,7 @@ def validate_system(path: Path) -> dict[str, list[str]]:
         return {"system": [str(exc)]}
     out = {f"{name} ({comp.fmu.name})": validate_file(comp.fmu) for name, comp in system.components.items()}
     try:
-        with CoSimulation(system) as sim:
+        with cosimulation(system) as sim:
             sim.initialize()      # the FMUs check their parameter values here
         out["system"] = []
     except FtfcError as exc:

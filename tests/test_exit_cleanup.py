@@ -3,7 +3,7 @@
 pythonfmu 0.7 releases its interpreter state twice at process exit (the C++ exit handlers
 destroy a function-static shared_ptr, then the library's destructor resets it again), which
 now and then aborted a run after its last line ("corrupted double-linked list"). The master
-releases that state when it frees an instance (ftfc.cosim._release_pythonfmu_state); this
+releases that state when it frees an instance (ftfc.fmu_unit.release_pythonfmu_state); this
 test runs a failing and a passing set-up under valgrind and asserts that no invalid access
 is reported in pythonfmu's finalizePythonInterpreter.
 """
@@ -28,8 +28,8 @@ from ftfc.errors import FtfcError
 from ftfc.system import Component, System
 import os
 if os.environ.get("FTFC_NO_RELEASE"):   # to see the double release without the workaround
-    import ftfc.cosim
-    ftfc.cosim._release_pythonfmu_state = lambda unit: None
+    import ftfc.fmu_unit
+    ftfc.fmu_unit.release_pythonfmu_state = lambda unit: None
 fmus = Path(sys.argv[1])
 system = System("two", {"airframe": Component("airframe", fmus / "Airframe.fmu"),
                         "actuators": Component("actuators", fmus / "Actuators.fmu")}, [])

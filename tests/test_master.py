@@ -207,11 +207,11 @@ def test_a_master_that_fails_to_set_up_frees_what_it_loaded(fmu_dir, tmp_path, m
     """An error after the FMUs are instantiated (here a bad parameter of the second instance)
     frees every instance and removes its extracted folder (the process-level consequence is
     tested in test_scenario.py::test_cli_run_that_fails_after_loading_exits_cleanly)."""
-    import ftfc.cosim as cosim
+    import ftfc.fmu_unit as fmu_unit
 
     extracted = []
-    real_extract = cosim.extract
-    monkeypatch.setattr(cosim, "extract", lambda path: extracted.append(real_extract(path)) or extracted[-1])
+    real_extract = fmu_unit.extract
+    monkeypatch.setattr(fmu_unit, "extract", lambda path: extracted.append(real_extract(path)) or extracted[-1])
     system = System("two", {"airframe": Component("airframe", fmu_dir / "Airframe.fmu"),
                             "actuators": Component("actuators", fmu_dir / "Actuators.fmu")}, [])
     with pytest.raises(FtfcError, match="instance actuators has no variable 'nope'"):
@@ -248,11 +248,11 @@ def test_close_releases_each_pythonfmu_librarys_state(fmu_dir, monkeypatch):
     """close() frees each instance, then calls its library's finalizePythonInterpreter (the
     workaround for pythonfmu 0.7's double release at process exit; the process-level check
     is tests/test_exit_cleanup.py, under valgrind)."""
-    import ftfc.cosim as cosim
+    import ftfc.fmu_unit as fmu_unit
 
     released = []
-    real = cosim._release_pythonfmu_state
-    monkeypatch.setattr(cosim, "_release_pythonfmu_state", lambda unit: released.append(unit.name) or real(unit))
+    real = fmu_unit.release_pythonfmu_state
+    monkeypatch.setattr(fmu_unit, "release_pythonfmu_state", lambda unit: released.append(unit.name) or real(unit))
     system = System("two", {"airframe": Component("airframe", fmu_dir / "Airframe.fmu"),
                             "actuators": Component("actuators", fmu_dir / "Actuators.fmu")}, [])
     with CoSimulation(system) as sim:
