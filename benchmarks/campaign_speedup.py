@@ -13,7 +13,7 @@ import time
 from pathlib import Path
 
 from ftfc.build import DEFAULT_OUT, build_all
-from ftfc.campaign import CampaignSettings, run_campaign
+from ftfc.study.campaign import CampaignSettings, run_campaign
 
 
 def timed(workers: int, coupling: bool) -> tuple[float, float]:

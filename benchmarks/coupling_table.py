@@ -6,7 +6,7 @@ any others given with --steps).
 
 12 runs by default (PI, ANDI, INDI x jacobi, gauss-seidel x 0.01, 0.005 s), in parallel processes. Every
 run records the signals the metrics need at EVERY communication step (so the reference
-model is exact at both step sizes) and is scored by ``ftfc.metrics.compute_metrics`` with the
+model is exact at both step sizes) and is scored by ``ftfc.study.metrics.compute_metrics`` with the
 scenario's reference_tau and failure time. Writes the Markdown table (deg/s, deg) and the
 sentence on INDI into docs/coupling.md and prints the table.
 """
@@ -34,7 +34,7 @@ DEG = 180.0 / math.pi
 def one_run(job: tuple[str, str, float]) -> dict[str, Any]:
     """Run the validation scenario for (controller, coupling, step); metrics or the error."""
     from ftfc.errors import FtfcError
-    from ftfc.metrics import compute_metrics
+    from ftfc.study.metrics import compute_metrics
     from ftfc.run import run_scenario
     from ftfc.scenario import load_scenario
 

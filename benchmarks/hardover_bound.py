@@ -35,7 +35,7 @@ import argparse
 import math
 
 import numpy as np
-from ftfc.pilot_tasks import GAINS
+from ftfc.pilot.segments import GAINS
 from ftfc_fmus.airframe.model import AirframeModel
 from ftfc_fmus.airframe.trim import trim
 from ftfc_fmus.common.aircraft import citation

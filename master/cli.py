@@ -94,7 +94,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_campaign(args: argparse.Namespace) -> int:
-    from .campaign import CampaignSettings, run_campaign
+    from .study.campaign import CampaignSettings, run_campaign
 
     mc = None
     if args.monte_carlo:

@@ -21,10 +21,10 @@ from .build import DEFAULT_OUT, build_all
 from .checks import check_roles
 from .cosim import CoSimulation, Results, SimulationError
 from .errors import FtfcError
-from .metrics import compute_metrics
 from .pilot import Pilot
 from .results import write_csv, write_plots, write_summary
 from .scenario import Scenario, load_scenario
+from .study.metrics import compute_metrics
 from .system import (
     INIT_BINDINGS,
     Component,
@@ -153,7 +153,7 @@ def run_scenario(scenario: Scenario | str | Path, *, controller: str | None = No
 
 
 def run_metrics(results: Results, scenario: Scenario) -> dict[str, Any]:
-    """Handling metrics of a run (see ftfc.metrics)."""
+    """Handling metrics of a run (see ftfc.study.metrics)."""
     return {"metrics": compute_metrics(results, reference_tau=scenario.reference_tau,
                                        failure_time=scenario.failure_time)}
 

@@ -17,8 +17,7 @@ from typing import Any
 
 from .cosim import COUPLINGS
 from .errors import FtfcError
-from .pilot import SIGNALS, Program, default_programs, program_from_spec
-from .pilot_tasks import segments_from_spec
+from .pilot import SIGNALS, Program, default_programs, program_from_spec, segments_from_spec
 
 FAILURE_MODES = {"none": 0, "hardover": 1, "lock": 2, "loss": 3, "floating": 4, "runaway": 5}
 """Failure mode names (scenario files) and the actuators' failure_mode integers."""

@@ -9,11 +9,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from ftfc.campaign import CampaignSettings, run_campaign
-from ftfc.executor import LocalExecutor, run_jobs
-from ftfc.metrics import compute_metrics
-from ftfc.report import flat_metrics
 from ftfc.results import read_csv
+from ftfc.study.campaign import CampaignSettings, run_campaign
+from ftfc.study.executor import LocalExecutor, run_jobs
+from ftfc.study.metrics import compute_metrics
+from ftfc.study.report import flat_metrics
 
 DATA = Path(__file__).resolve().parent / "data"
 
@@ -72,7 +72,7 @@ def test_indi_uses_the_andi_identification(local):
 
 def test_dask_cluster_gives_the_same_metrics(local, fmu_dir, tmp_path):
     distributed = pytest.importorskip("distributed")
-    from ftfc.executor import DaskExecutor
+    from ftfc.study.executor import DaskExecutor
 
     _, state = local
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
@@ -99,7 +99,7 @@ def test_a_failed_job_is_reported_and_the_others_complete(fmu_dir, tmp_path):
 
 
 def test_monitor_selection_does_not_depend_on_completion_order():
-    from ftfc.monitor_study import select
+    from ftfc.study.monitor_study import select
 
     def row(mon, lam):
         return {"settings": {"monitor": mon, "lambda_X": lam}, "score": {
@@ -112,7 +112,7 @@ def test_monitor_selection_does_not_depend_on_completion_order():
 
 
 def test_settling_time_is_when_the_estimate_enters_the_band_for_good():
-    from ftfc.monitor_study import settling_time
+    from ftfc.study.monitor_study import settling_time
 
     t = np.arange(0.0, 10.0, 0.5)
     est = np.where(t < 6.0, 0.0, 1.0)

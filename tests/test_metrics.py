@@ -9,7 +9,9 @@ import math
 import numpy as np
 import pytest
 from ftfc.cosim import Results
-from ftfc.metrics import (
+from ftfc.results import _jsonable, read_csv
+from ftfc.run import run_scenario
+from ftfc.study.metrics import (
     CROSS_COUPLING_SCALE,
     RECOVERY_RATE_BAND,
     compute_metrics,
@@ -17,8 +19,6 @@ from ftfc.metrics import (
     reference_model,
     tracking_errors,
 )
-from ftfc.results import _jsonable, read_csv
-from ftfc.run import run_scenario
 
 DEG = math.pi / 180.0
 H = 0.01

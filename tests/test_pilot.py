@@ -10,7 +10,8 @@ import pytest
 from ftfc.cosim import CoSimulation
 from ftfc.errors import FtfcError
 from ftfc.pilot import SIGNALS, Pilot
-from ftfc.pilot_tasks import GAINS, READS, THRUST_TRIM, excitation_duration, excitation_value, segments_from_spec
+from ftfc.pilot.parse import segments_from_spec
+from ftfc.pilot.segments import GAINS, READS, THRUST_TRIM, excitation_duration, excitation_value
 from ftfc.scenario import load_scenario, scenario_from_dict
 from ftfc.system import Component, System
 
@@ -253,7 +254,7 @@ def test_segment_signals_are_the_four_pilot_signals():
 
 
 def test_documented_gains_are_the_pilots(root):
-    """docs/scenarios.md's gain table states the values of ftfc.pilot_tasks.GAINS."""
+    """docs/scenarios.md's gain table states the values of ftfc.pilot.segments.GAINS."""
     import dataclasses
     import re
 

@@ -7,8 +7,8 @@ import math
 
 import numpy as np
 import pytest
-from ftfc.metrics import tracking_errors
 from ftfc.run import run_scenario
+from ftfc.study.metrics import tracking_errors
 
 DEG = math.pi / 180.0
 

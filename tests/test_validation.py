@@ -10,7 +10,7 @@ import tomllib
 
 import numpy as np
 import pytest
-from ftfc.pilot_tasks import GAINS
+from ftfc.pilot.segments import GAINS
 from ftfc.run import run_scenario
 from ftfc.scenario import load_scenario
 

@@ -1,7 +1,8 @@
 """Pilot segments: stick tables, identification excitation and the closed-loop tasks a pilot flies.
 
-A scenario's ``[[pilot.segments]]`` list becomes one :class:`SegmentSchedule` that produces
-all four pilot signals (p_ref, q_ref, beta_ref, thrust) at every communication point. Each
+A scenario's ``[[pilot.segments]]`` list (read by ``ftfc.pilot.parse``) becomes one
+:class:`SegmentSchedule` that produces all four pilot signals (p_ref, q_ref, beta_ref,
+thrust) at every communication point. Each
 segment starts at its ``start`` time and runs until the next one starts (or the end of the
 run); before the first segment the pilot is hands off at trim thrust. The active segment is
 chosen from the communication-point time t = t0 + k*h (never accumulated time) with
@@ -51,15 +52,13 @@ import bisect
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 from ftfc_fmus.common.atmosphere import G0
+from ftfc_fmus.common.units import DEG
 
-from .errors import FtfcError
-from .pilot import ANGLE_SIGNALS, SIGNALS, TIME_EPS, Program, program_from_spec
-
-DEG = math.pi / 180.0
+from ..timebase import TIME_EPS
+from .program import SIGNALS, Program
 
 
 @dataclass(frozen=True)
@@ -360,135 +359,3 @@ class SegmentSignal(Program):
 
     def __call__(self, k: int, t: float, values: np.ndarray) -> float:
         return self.source.out[self.index]
-
-
-# ---------------------------------------------------------------------- parsing
-SEGMENT_KEYS: dict[str, set[str]] = {
-    "stick": {*SIGNALS, *(f"{s}_deg" for s in ANGLE_SIGNALS)},
-    "doublet": {"axis", "amplitude", "amplitude_deg", "width", "base", "altitude", "airspeed"},
-    "wings_level": {"altitude", "airspeed"},
-    "turn": {"heading", "heading_deg", "heading_change", "heading_change_deg", "direction", "bank",
-             "bank_deg", "altitude", "airspeed"},
-    "hands_off": set(),
-}
-SEGMENT_KEYS["3211"] = SEGMENT_KEYS["doublet"]
-COMMON_KEYS = {"type", "start"}
-
-
-def _num(value: Any, where: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise FtfcError(f"{where} = {value!r}: expected a number")
-    if not math.isfinite(value):
-        raise FtfcError(f"{where} = {value!r}: must be finite")
-    return float(value)
-
-
-def _one_of(spec: dict, keys: tuple[str, ...], where: str, required: bool) -> tuple[str, float] | None:
-    """The one of ``keys`` given (SI key first, then its _deg variant), converted to SI."""
-    given = [k for k in keys if k in spec]
-    if len(given) > 1:
-        raise FtfcError(f"{where}: give only one of {', '.join(given)}")
-    if not given:
-        if required:
-            raise FtfcError(f"{where}: missing key {keys[0]!r} (or {', '.join(keys[1:])})")
-        return None
-    key = given[0]
-    value = _num(spec[key], f"{where}.{key}")
-    return key, value * (DEG if key.endswith("_deg") else 1.0)
-
-
-def segment_from_spec(spec: Any, where: str, previous_start: float | None) -> Segment:
-    """One checked segment from its scenario-file table; ``where`` names it in errors."""
-    if not isinstance(spec, dict):
-        raise FtfcError(f"{where}: expected a table with type and start")
-    if "type" not in spec:
-        raise FtfcError(f"{where}: missing key 'type' ({', '.join(SEGMENT_TYPES)})")
-    kind = spec["type"]
-    if not isinstance(kind, str) or kind not in SEGMENT_TYPES:
-        raise FtfcError(f"{where}.type = {kind!r}: unknown segment type ({', '.join(SEGMENT_TYPES)})")
-    allowed = COMMON_KEYS | SEGMENT_KEYS[kind]
-    extra = sorted(set(spec) - allowed)
-    if extra:
-        raise FtfcError(f"{where}: unknown key {extra[0]!r} for a {kind} segment "
-                        f"(allowed: {', '.join(sorted(allowed))})")
-    if "start" not in spec:
-        raise FtfcError(f"{where}: missing key 'start' [s]")
-    start = _num(spec["start"], f"{where}.start")
-    if start < 0.0:
-        raise FtfcError(f"{where}.start = {spec['start']!r}: must be >= 0")
-    if previous_start is not None and start <= previous_start:
-        raise FtfcError(f"{where}.start = {spec['start']!r}: must be later than the previous segment's "
-                        f"start {previous_start:g}")
-    seg = Segment(kind=kind, start=start)
-    for key in ("altitude", "airspeed"):
-        if key in spec:
-            value = _num(spec[key], f"{where}.{key}")
-            if value <= 0.0:
-                raise FtfcError(f"{where}.{key} = {spec[key]!r}: must be positive")
-            setattr(seg, key, value)
-    if kind == "stick":
-        for name in SIGNALS:
-            deg = f"{name}_deg"
-            if name in spec and deg in spec:
-                raise FtfcError(f"{where}: give only one of {name}, {deg}")
-            if name in spec:
-                seg.programs[name] = program_from_spec(name, spec[name], f"{where}.{name}")
-            elif deg in spec:
-                seg.programs[name] = program_from_spec(name, _num(spec[deg], f"{where}.{deg}") * DEG,
-                                                       f"{where}.{deg}")
-    elif kind in EXCITATIONS:
-        axis = spec.get("axis")
-        if axis is None:
-            raise FtfcError(f"{where}: missing key 'axis' ({', '.join(AXES)})")
-        if not isinstance(axis, str) or axis not in AXES:
-            raise FtfcError(f"{where}.axis = {axis!r}: must be one of {', '.join(AXES)}")
-        seg.axis = AXES[axis]
-        _, seg.amplitude = _one_of(spec, ("amplitude", "amplitude_deg"), where, required=True)
-        if "width" not in spec:
-            raise FtfcError(f"{where}: missing key 'width' (pulse width [s])")
-        seg.width = _num(spec["width"], f"{where}.width")
-        if seg.width <= 0.0:
-            raise FtfcError(f"{where}.width = {spec['width']!r}: must be positive")
-        base = spec.get("base", "hands_off")
-        if not isinstance(base, str) or base not in BASES:
-            raise FtfcError(f"{where}.base = {base!r}: must be one of {', '.join(BASES)}")
-        seg.base = base
-        if base == "hands_off":
-            for key in ("altitude", "airspeed"):
-                if key in spec:
-                    raise FtfcError(f"{where}.{key}: only with base = \"wings_level\" (hands off holds nothing)")
-    elif kind == "turn":
-        _, bank = _one_of(spec, ("bank", "bank_deg"), where, required=True)
-        if not 0.0 < bank <= GAINS.bank_max + 1e-12:
-            key = "bank" if "bank" in spec else "bank_deg"
-            raise FtfcError(f"{where}.{key} = {spec[key]!r}: must lie in (0, {GAINS.bank_max / DEG:g} deg]")
-        seg.bank = bank
-        absolute = _one_of(spec, ("heading", "heading_deg"), where, required=False)
-        relative = _one_of(spec, ("heading_change", "heading_change_deg"), where, required=False)
-        if absolute is None and relative is None:
-            raise FtfcError(f"{where}: missing key 'heading' (or heading_deg, heading_change, heading_change_deg)")
-        if absolute is not None and relative is not None:
-            raise FtfcError(f"{where}: give a heading or a heading_change, not both")
-        if absolute is not None:
-            seg.heading = absolute[1]
-            direction = spec.get("direction", "shortest")
-            if not isinstance(direction, str) or direction not in DIRECTIONS:
-                raise FtfcError(f"{where}.direction = {direction!r}: must be one of {', '.join(DIRECTIONS)}")
-            seg.direction = direction
-        else:
-            if "direction" in spec:
-                raise FtfcError(f"{where}.direction: only with heading (the sign of heading_change "
-                                "gives the direction: positive right)")
-            seg.heading_change = relative[1]
-    return seg
-
-
-def segments_from_spec(spec: Any, where: str) -> dict[str, Program]:
-    """The four pilot programs of a ``segments`` list (``where`` is e.g. "file: pilot.segments")."""
-    if not isinstance(spec, list) or not spec:
-        raise FtfcError(f"{where}: expected a non-empty list of segment tables ([[pilot.segments]])")
-    segments: list[Segment] = []
-    for i, item in enumerate(spec):
-        segments.append(segment_from_spec(item, f"{where}[{i}]", segments[-1].start if segments else None))
-    schedule = SegmentSchedule(segments)
-    return {name: SegmentSignal(schedule, j) for j, name in enumerate(SIGNALS)}

@@ -2,7 +2,7 @@
 
 Every number and figure comes from the campaign's own runs: the figures read the runs'
 results.csv files, the tables the metrics the runs computed from their recorded signals
-(``ftfc.metrics``; a test recomputes them from results.csv). The written reading of the
+(``ftfc.study.metrics``; a test recomputes them from results.csv). The written reading of the
 results is generated from those numbers.
 """
 
@@ -18,9 +18,9 @@ import numpy as np
 from ftfc_fmus.common.aircraft import citation
 from ftfc_fmus.common.contract import CHANNELS
 
-from .metrics import AFTER_WINDOW, EXCURSION_WINDOW
-from .monitor_study import ASYMMETRIC, MONITORS, SETTLE_BAND
-from .results import write_json
+from ...results import write_json
+from ..metrics import AFTER_WINDOW, EXCURSION_WINDOW
+from ..monitor_study import ASYMMETRIC, MONITORS, SETTLE_BAND
 
 DEG = 180.0 / math.pi
 CONTROLLERS = ("PI", "ANDI", "INDI")

@@ -31,7 +31,7 @@ import numpy as np
 from ftfc_fmus.common.aircraft import citation
 from ftfc_fmus.common.contract import CHANNELS
 
-from .pilot import TIME_EPS
+from ..timebase import TIME_EPS
 
 ASYMMETRIC = ("L", "N", "Y")
 SYMMETRIC = ("X", "Z", "M")

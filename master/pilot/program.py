@@ -1,4 +1,4 @@
-"""The scripted pilot (master side): p_ref, q_ref, beta_ref and thrust every step.
+"""Pilot programs and the Pilot: p_ref, q_ref, beta_ref and thrust every step.
 
 A pilot is one program per signal. Plain forms:
 
@@ -8,7 +8,7 @@ A pilot is one program per signal. Plain forms:
 - ``"trim"`` (thrust only, the default): hold the airframe's trim thrust.
 
 Or a list of segments (``[[pilot.segments]]``: stick tables, doublet/3211 excitation,
-wings level, turns, hands off), see ``ftfc.pilot_tasks``.
+wings level, turns, hands off), see ``ftfc.pilot.segments``.
 
 Programs read the time as k*h (communication point index times step), so changes fall on
 exact communication points.
@@ -16,19 +16,14 @@ exact communication points.
 
 from __future__ import annotations
 
-import bisect
-import math
 from collections.abc import Callable
-from typing import Any
 
 import numpy as np
 
-from .errors import FtfcError
-
 SIGNALS = ("p_ref", "q_ref", "beta_ref", "thrust")
+"""The pilot's outputs, in order (``contract.PILOT_TARGETS`` says where they go)."""
 ANGLE_SIGNALS = ("p_ref", "q_ref", "beta_ref")
-TIME_EPS = 1e-9
-"""[s] a time within this of a table or segment time counts as reached (k*h rounding)."""
+"""The pilot signals that are angles or rates (given in degrees with a ``_deg`` key)."""
 
 
 class Program:
@@ -54,28 +49,6 @@ class Constant(Program):
         return self.value
 
 
-class Table(Program):
-    """Piecewise-linear time table, held constant outside its time range.
-
-    A repeated time is a jump: from that time on the later value applies (the right limit),
-    so a step at a communication point acts at exactly that point.
-    """
-
-    def __init__(self, times: list[float], values: list[float]) -> None:
-        self.times = [float(t) for t in times]
-        self.vals = [float(v) for v in values]
-
-    def __call__(self, k, t, values):
-        ts, vs = self.times, self.vals
-        i = bisect.bisect_right(ts, t + TIME_EPS)
-        if i == 0:
-            return vs[0]
-        if i == len(ts):
-            return vs[-1]
-        t0, t1 = ts[i - 1], ts[i]
-        return vs[i - 1] + (vs[i] - vs[i - 1]) * (t - t0) / (t1 - t0)
-
-
 class HoldSignal(Program):
     """The current value of another signal (e.g. airframe.thrust_trim)."""
 
@@ -90,7 +63,7 @@ class Pilot:
     """The master-side pilot: one program per signal in SIGNALS.
 
     A program may be one signal of a joint source (an object in its ``source`` attribute
-    with ``update(k, t, values)``, e.g. the segment schedule of ``ftfc.pilot_tasks``): each
+    with ``update(k, t, values)``, e.g. the segment schedule of ``ftfc.pilot.segments``): each
     source is updated once per call, before its signals are read.
     """
 
@@ -122,40 +95,6 @@ class Pilot:
         for src in self.sources:
             src.update(k, t, values)
         return tuple(p(k, t, values) for p in self.programs)
-
-
-def _table(spec: dict, where: str, scale: float) -> Table:
-    key = "table" if "table" in spec else "table_deg"
-    rows = spec[key]
-    if (not isinstance(rows, list) or not rows
-            or not all(isinstance(r, list) and len(r) == 2 for r in rows)):
-        raise FtfcError(f"{where}.{key}: expected a list of [time, value] pairs")
-    try:
-        times = [float(r[0]) for r in rows]
-        vals = [float(r[1]) * scale for r in rows]
-    except (TypeError, ValueError):
-        raise FtfcError(f"{where}.{key}: every entry must be [number, number]") from None
-    if any(b < a for a, b in zip(times, times[1:])) or not all(map(math.isfinite, times + vals)):
-        raise FtfcError(f"{where}.{key}: times must be finite and non-decreasing")
-    return Table(times, vals)
-
-
-def program_from_spec(signal: str, spec: Any, where: str) -> Program:
-    """A plain program (constant, table, trim) from its scenario-file value."""
-    if isinstance(spec, bool):
-        raise FtfcError(f"{where}: expected a number, a table or 'trim', got {spec!r}")
-    if isinstance(spec, (int, float)):
-        if not math.isfinite(spec):
-            raise FtfcError(f"{where} = {spec!r}: must be finite")
-        return Constant(spec)
-    if spec == "trim" and signal == "thrust":
-        return HoldSignal("airframe.thrust_trim")
-    if isinstance(spec, dict) and len(spec) == 1 and ("table" in spec or "table_deg" in spec):
-        if "table_deg" in spec and signal not in ANGLE_SIGNALS:
-            raise FtfcError(f"{where}.table_deg: degrees are only for {', '.join(ANGLE_SIGNALS)}")
-        return _table(spec, where, math.pi / 180.0 if "table_deg" in spec else 1.0)
-    raise FtfcError(f"{where}: expected a number, {{table = [[t, v], ...]}}"
-                    + (" or 'trim'" if signal == "thrust" else "") + f", got {spec!r}")
 
 
 def default_programs() -> dict[str, Program]:

@@ -15,14 +15,14 @@ from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from typing import Any
 
-from .errors import FtfcError
+from ..errors import FtfcError
 
 Job = dict[str, Any]
 
 
 def execute_job(job: Job) -> dict[str, Any]:
     """Run one job (in a worker process); never raises."""
-    from . import campaign_jobs
+    from . import jobs as campaign_jobs
 
     t0 = time.perf_counter()
     try:

@@ -1,4 +1,4 @@
-"""The kinds of campaign job a worker executes (see ftfc.executor)."""
+"""The kinds of campaign job a worker executes (see ftfc.study.executor)."""
 
 from __future__ import annotations
 
@@ -9,15 +9,15 @@ from typing import Any
 import numpy as np
 from ftfc_fmus.common.contract import ESTIMATES
 
+from ..results import read_csv
 from .metrics import metric_signals
 from .monitor_study import cruise_window, score
-from .results import read_csv
 
 
 def run_job(job: dict[str, Any]) -> dict[str, Any]:
     """One scenario run; writes results into job["out"] when given; returns the summary and
     the identifier's final estimates."""
-    from .run import run_scenario
+    from ..run import run_scenario
 
     run = run_scenario(job["scenario"], controller=job.get("controller"), out=job.get("out"),
                        coupling=job.get("coupling"), step_size=job.get("step_size"),
@@ -65,7 +65,7 @@ def monte_carlo_job(job: dict[str, Any]) -> dict[str, Any]:
 
 def controllable(metrics: dict[str, Any]) -> bool:
     """Controllable: after the failure the bank stays within 60 deg, the altitude loss is below
-    300 m and the aircraft recovers (bank and rates back in the band, see ftfc.metrics)."""
+    300 m and the aircraft recovers (bank and rates back in the band, see ftfc.study.metrics)."""
     peak_bank = metrics.get("peak_bank_after", metrics.get("peak_bank"))
     loss = metrics.get("altitude_loss")
     recovered = metrics.get("time_to_recover")

@@ -1,12 +1,12 @@
 """``ftfc campaign``: the study of seed 000 in one command (the README's main job).
 
-Stages (jobs run in parallel on local processes or a Dask cluster, ``ftfc.executor``):
+Stages (jobs run in parallel on local processes or a Dask cluster, ``ftfc.study.executor``):
 
 1. the study flights: the validation scenario with the aileron hardover and without it, flown
    by the classical PI controller with the identifier's default settings (PI does not use the
    estimates, so these flights are the common data set of the monitor study);
 2. the monitor study: forgetting factors x the three monitors, each re-identifying those same
-   flights offline (``ftfc.monitor_study``); the best setting by the stated rule is selected;
+   flights offline (``ftfc.study.monitor_study``); the best setting by the stated rule is selected;
 3. the six runs {PI, ANDI, INDI} x {no failure, aileron hardover} with the selected identifier
    setting; INDI's fixed control derivatives are the ANDI no-failure run's final estimates
    (seed 000), so the INDI runs start when that run has finished;
@@ -14,7 +14,7 @@ Stages (jobs run in parallel on local processes or a Dask cluster, ``ftfc.execut
    Jacobi and Gauss-Seidel at 0.005 s (the six runs give Jacobi at 0.01 s);
 5. optionally a Monte Carlo sweep of the hardover offset, failure time and controller, each
    run scored controllable or not (``campaign_jobs.controllable``);
-6. the report (``ftfc.report``): DIR/index.html with figures, tables and metrics.csv/json.
+6. the report (``ftfc.study.report``): DIR/index.html with figures, tables and metrics.csv/json.
 
 Progress is printed as jobs finish; a failed job is reported and the others still complete.
 """
@@ -32,15 +32,15 @@ import numpy as np
 from ftfc_fmus.common.contract import CHANNELS
 from ftfc_fmus.controller.indi import DERIVATIVES
 
-from .build import DEFAULT_OUT, build_all
-from .errors import FtfcError
+from ..build import DEFAULT_OUT, build_all
+from ..errors import FtfcError
+from ..results import write_json
+from ..scenario import load_scenario
 from .executor import DaskExecutor, Executor, LocalExecutor, run_jobs
 from .metrics import metric_signals
 from .monitor_study import LAMBDAS, MONITORS, select
-from .results import write_json
-from .scenario import load_scenario
 
-ROOT_SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
+ROOT_SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 CONTROLLERS = ("PI", "ANDI", "INDI")
 
 
@@ -147,7 +147,7 @@ def run_campaign(out: Path, workers: int | None = None, scheduler: str | None = 
         log(f"selected identifier setting: monitor {MONITORS[best['monitor']]}, lambda {best['lambda']:g}")
         # 3.-5. the six runs, the coupling study and the Monte Carlo sweep
         scen = {"failure": str(st.failure_scenario), "nominal": str(st.nominal_scenario)}
-        from .report import PLOT_STRIDE, plot_columns
+        from .report.page import PLOT_STRIDE, plot_columns
 
         plot = {"plot_columns": plot_columns(), "plot_stride": PLOT_STRIDE}
         first = []
@@ -206,7 +206,7 @@ def run_campaign(out: Path, workers: int | None = None, scheduler: str | None = 
     saved = {**state, "runs": {n: {k: v for k, v in r.items() if k != "plot"} for n, r in state["runs"].items()}}
     write_json(saved, out / "campaign.json", indent=1)
     if report:
-        from .report import write_report
+        from .report.page import write_report
 
         write_report(out, state)
         log(f"report: {out / 'index.html'}")

@@ -46,8 +46,8 @@ from typing import Any
 import numpy as np
 from ftfc_fmus.common.contract import CHANNELS
 
-from .cosim import Results
-from .pilot import TIME_EPS
+from ..recorder import Results
+from ..timebase import TIME_EPS
 
 DEG = math.pi / 180.0
 AXES = ("p", "q", "beta")
