@@ -146,8 +146,10 @@ def build_fmu(spec: FmuSpec, out: Path) -> Path:
     return Path(fmu)
 
 
-def build_all(out: Path = DEFAULT_OUT, force: bool = False, log=print) -> list[Path]:
-    """Build every FMU of the project that changed since its last build; return all paths."""
+def build_all(out: Path = DEFAULT_OUT, force: bool = False, log=print, verbose: bool = False) -> list[Path]:
+    """Build every FMU of the project that changed since its last build; return all paths.
+
+    ``log`` gets one line per FMU built (and, with ``verbose``, per FMU up to date)."""
     out = Path(out)
     paths = []
     for spec in FMUS:
@@ -157,9 +159,39 @@ def build_all(out: Path = DEFAULT_OUT, force: bool = False, log=print) -> list[P
             paths.append(target)
             continue
         if not force and target.exists() and stored_hash(target) == source_hash(spec):
-            log(f"{target}: up to date")
+            if verbose:
+                log(f"{target}: up to date")
         else:
             build_fmu(spec, out)
             log(f"{target}: built")
         paths.append(target)
     return paths
+
+
+def default_ssp_path(out: Path = DEFAULT_OUT) -> Path:
+    """Where the project's system archive goes for FMUs built into ``out``: beside the folder
+    (build/citation.ssp for build/fmus)."""
+    return Path(out).parent / "citation.ssp"
+
+
+def build_project(out: Path = DEFAULT_OUT, force: bool = False, log=print, verbose: bool = False,
+                  ssp: Path | None = None) -> Path | None:
+    """What ``ftfc build`` builds, and every implicit build (run, campaign) too: the FMUs that
+    changed, then the default system archive if an FMU was built or the archive is missing or
+    older than one of them. Returns the archive's path (None if an FMU is missing)."""
+    from .system import write_default_ssp
+
+    out = Path(out)
+    ssp = Path(ssp) if ssp is not None else default_ssp_path(out)
+    paths = build_all(out, force=force, log=log, verbose=verbose)
+    missing = [p.name for p in paths if not p.is_file()]
+    if missing:
+        log(f"{ssp}: not written, missing {', '.join(missing)}")
+        return None
+    newest = max(p.stat().st_mtime for p in paths)
+    if force or not ssp.is_file() or ssp.stat().st_mtime < newest:
+        write_default_ssp(out, ssp)
+        log(f"{ssp}: written")
+    elif verbose:
+        log(f"{ssp}: up to date")
+    return ssp

@@ -12,20 +12,12 @@ from .errors import FtfcError
 
 
 def _cmd_build(args: argparse.Namespace) -> int:
-    from .build import build_all
-    from .system import write_default_ssp
+    from .build import build_project
 
-    out = Path(args.out)
     log = (lambda m: None) if args.quiet else print
-    paths = build_all(out, force=args.force, log=log)
-    ssp = Path(args.ssp) if args.ssp else out.parent / "citation.ssp"
-    missing = [p.name for p in paths if not p.is_file()]
-    if missing:
-        log(f"{ssp}: not written, missing {', '.join(missing)}")
-        return 1
-    write_default_ssp(out, ssp)
-    log(f"{ssp}: written")
-    return 0
+    ssp = build_project(Path(args.out), force=args.force, log=log, verbose=True,
+                        ssp=Path(args.ssp) if args.ssp else None)
+    return 0 if ssp is not None else 1
 
 
 def _cmd_validate(args: argparse.Namespace) -> int:

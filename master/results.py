@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from .cosim import Results
+from .recorder import Results
 
 RAD2DEG = 180.0 / math.pi
 
@@ -23,15 +23,18 @@ def write_csv(results: Results, path: Path) -> Path:
     return path
 
 
-def read_csv(path: Path) -> Results:
-    """Read a results.csv written by ``write_csv`` (or any CSV with a ``time`` column first)."""
-    path = Path(path)
-    with open(path) as f:
-        names = f.readline().strip().split(",")
-    if not names or names[0] != "time":
-        raise ValueError(f"{path}: first column must be 'time'")
-    table = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
-    return Results(names[1:], table[:, 0].copy(), table[:, 1:].copy())
+def read_csv(path: Path, columns: list[str] | None = None) -> Results:
+    """Read a results.csv written by ``write_csv`` (or any CSV with a ``time`` column first);
+    ``columns``: only those (the ones present). Parsed by the one results reader,
+    ``ftfc_fmus.identifier.offline.read_results``."""
+    from ftfc_fmus.identifier.offline import read_results
+
+    table = read_results(path, columns)
+    names = list(table.dtype.names[1:])
+    data = np.empty((len(table), len(names)))
+    for i, n in enumerate(names):
+        data[:, i] = table[n]
+    return Results(names, table["time"].copy(), data)
 
 
 def _jsonable(value: Any) -> Any:

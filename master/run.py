@@ -17,7 +17,7 @@ from typing import Any
 
 from ftfc_fmus.common.contract import PILOT_TARGETS
 
-from .build import DEFAULT_OUT, build_all
+from .build import DEFAULT_OUT, build_project
 from .checks import check_roles
 from .cosim import CoSimulation, Results, SimulationError
 from .errors import FtfcError
@@ -108,7 +108,7 @@ def run_scenario(scenario: Scenario | str | Path, *, controller: str | None = No
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     fmu_dir = Path(fmu_dir)
     if build and sc.system == "default":
-        build_all(fmu_dir, log=(lambda m: None) if quiet else print)
+        build_project(fmu_dir, log=(lambda m: None) if quiet else print)
     h = sc.step_size if step_size is None else step_size
     t_stop = sc.stop_time if stop_time is None else stop_time
     system = make_system(sc, fmu_dir, controller)

@@ -23,13 +23,16 @@ from xml.etree import ElementTree as ET
 from fmpy import read_model_description
 from ftfc_fmus.common.contract import CONNECTIONS, ROLES
 
+from .build import FMUS
 from .errors import FtfcError
 
 SSD_NS = "http://ssp-standard.org/SSP1/SystemStructureDescription"
 SSC_NS = "http://ssp-standard.org/SSP1/SystemStructureCommon"
 SSV_NS = "http://ssp-standard.org/SSP1/SystemStructureParameterValues"
-CONTROLLERS = {"PI": "ControllerPI", "ANDI": "ControllerANDI", "INDI": "ControllerINDI"}
-"""The project's controller FMUs by short name."""
+CONTROLLERS: dict[str, str] = {spec.identifier.removeprefix("Controller"): spec.identifier
+                               for spec in FMUS if spec.identifier.startswith("Controller")}
+"""The project's controller FMUs by short name (PI: ControllerPI, ...), from ``build.FMUS``:
+a law listed there is selectable everywhere (``--controller``, the campaign, the report)."""
 
 COMPONENT_FMUS = {"airframe": "Airframe", "actuators": "Actuators", "identifier": "Identifier"}
 

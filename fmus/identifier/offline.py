@@ -30,18 +30,30 @@ from .model import REAL_OUTPUTS, IdentifierModel
 from .reconstruction import measurements
 
 
-def read_results(path: str | Path) -> np.ndarray:
-    """Read a results CSV (fmpy.util.write_csv style: quoted header, ``True``/``False``
-    booleans allowed) into a NumPy structured array of float columns."""
-    text = Path(path).read_text()
-    header, _, body = text.partition("\n")
-    names = [n.strip().strip('"') for n in header.split(",")]
-    body = body.replace("True", "1").replace("False", "0")
-    data = np.loadtxt(io.StringIO(body), delimiter=",", ndmin=2)
-    if data.shape[1] != len(names):
+def read_results(path: str | Path, columns: list[str] | None = None) -> np.ndarray:
+    """Read a results CSV into a NumPy structured array of float columns: the project's
+    results.csv (``ftfc.results.write_csv``) or one in ``fmpy.util.write_csv`` style (quoted
+    header, ``True``/``False`` booleans). ``columns``: only these (and ``time``), those
+    present. The project's one results reader (``ftfc.results.read_csv`` wraps it)."""
+    path = Path(path)
+    with open(path) as f:
+        header = f.readline()
+        body = f.read()
+    names = [n.strip().strip('"') for n in header.strip().split(",")]
+    if not names or names[0] != "time":
+        raise ValueError(f"{path}: first column must be 'time'")
+    if columns is not None:
+        wanted = ["time"] + [c for c in columns if c in names and c != "time"]
+        use = [names.index(c) for c in wanted]
+    else:
+        wanted, use = names, None
+    if "True" in body or "False" in body:
+        body = body.replace("True", "1").replace("False", "0")
+    data = np.loadtxt(io.StringIO(body), delimiter=",", ndmin=2, usecols=use)
+    if use is None and data.size and data.shape[1] != len(names):
         raise ValueError(f"{path}: {len(names)} header columns but {data.shape[1]} data columns")
-    out = np.empty(len(data), dtype=[(n, float) for n in names])
-    for i, n in enumerate(names):
+    out = np.empty(len(data), dtype=[(n, float) for n in wanted])
+    for i, n in enumerate(wanted):
         out[n] = data[:, i]
     return out
 

@@ -6,14 +6,16 @@ Stages (jobs run in parallel on local processes or a Dask cluster, ``ftfc.study.
    by the classical PI controller with the identifier's default settings (PI does not use the
    estimates, so these flights are the common data set of the monitor study);
 2. the monitor study: forgetting factors x the three monitors, each re-identifying those same
-   flights offline (``ftfc.study.monitor_study``); the best setting by the stated rule is selected;
-3. the six runs {PI, ANDI, INDI} x {no failure, aileron hardover} with the selected identifier
-   setting; INDI's fixed control derivatives are the ANDI no-failure run's final estimates
-   (seed 000), so the INDI runs start when that run has finished;
+   flights offline (``ftfc.study.monitor_study``); the best setting by the stated rule is
+   selected;
+3. every controller of the project (``ftfc.system.CONTROLLERS``) x {no failure, the failure}
+   with the selected identifier setting; INDI's fixed control derivatives are the ANDI
+   no-failure run's final estimates (seed 000), so the INDI runs start when that run has
+   finished;
 4. the coupling study: each controller on the failure scenario under Gauss-Seidel at 0.01 s and
-   Jacobi and Gauss-Seidel at 0.005 s (the six runs give Jacobi at 0.01 s);
+   Jacobi and Gauss-Seidel at 0.005 s (the runs of stage 3 give Jacobi at 0.01 s);
 5. optionally a Monte Carlo sweep of the hardover offset, failure time and controller, each
-   run scored controllable or not (``campaign_jobs.controllable``);
+   run scored controllable or not (``jobs.controllable``);
 6. the report (``ftfc.study.report``): DIR/index.html with figures, tables and metrics.csv/json.
 
 Progress is printed as jobs finish; a failed job is reported and the others still complete.
@@ -21,6 +23,7 @@ Progress is printed as jobs finish; a failed job is reported and the others stil
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import time
 from collections.abc import Callable
@@ -28,20 +31,36 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 from ftfc_fmus.common.contract import CHANNELS
 from ftfc_fmus.controller.indi import DERIVATIVES
 
-from ..build import DEFAULT_OUT, build_all
+from ..build import DEFAULT_OUT, build_project
 from ..errors import FtfcError
 from ..results import write_json
 from ..scenario import load_scenario
+from ..system import CONTROLLERS
 from .executor import DaskExecutor, Executor, LocalExecutor, run_jobs
+from .jobs import Job, MonteCarloJob, ReidentifyJob, RunJob, run_name
 from .metrics import metric_signals
 from .monitor_study import LAMBDAS, MONITORS, select
 
 ROOT_SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
-CONTROLLERS = ("PI", "ANDI", "INDI")
+CASES = ("nominal", "failure")
+"""The two runs of every controller: without the failure and with it."""
+COUPLING_STUDY = (("gauss-seidel", 0.01), ("jacobi", 0.005), ("gauss-seidel", 0.005))
+"""(coupling, step [s]) of the coupling study beside the Jacobi 0.01 s runs of stage 3."""
+IDENTIFIED_BY = {"INDI": "ANDI"}
+"""Laws whose fixed control derivatives are another law's final no-failure estimates."""
+
+
+@dataclass(frozen=True)
+class MonteCarloSettings:
+    """The Monte Carlo sweep: hardover offsets [rad] x failure times [s] (None: the
+    scenario's) x controllers."""
+
+    offsets: tuple[float, ...] = (-0.35, -0.25, -0.15, -0.05, 0.05, 0.15, 0.25, 0.35)
+    failure_times: tuple[float | None, ...] = (None,)
+    controllers: tuple[str, ...] = tuple(CONTROLLERS)
 
 
 @dataclass
@@ -50,177 +69,246 @@ class CampaignSettings:
 
     failure_scenario: Path = ROOT_SCENARIOS / "validation.toml"
     nominal_scenario: Path = ROOT_SCENARIOS / "validation-nofailure.toml"
-    controllers: tuple[str, ...] = CONTROLLERS
+    controllers: tuple[str, ...] = tuple(CONTROLLERS)
     lambdas: tuple[float, ...] = LAMBDAS
     monitors: tuple[int, ...] = tuple(MONITORS)
     coupling_study: bool = True
-    monte_carlo: dict[str, Any] | None = None
+    monte_carlo: MonteCarloSettings | None = None
     stop_time: float | None = None
     fmu_dir: Path = DEFAULT_OUT
-    extra: dict[str, Any] = field(default_factory=dict)
 
 
-def _identifier_parameters(setting: dict[str, Any]) -> dict[str, Any]:
-    params = {"identifier.monitor": setting["monitor"]}
-    params.update({f"identifier.lambda_{c}": setting["lambda"] for c in CHANNELS})
+@dataclass
+class RunRecord:
+    """One run of stage 3: its summary, the identifier's final estimates, its folder and the
+    columns the report draws (kept in memory only)."""
+
+    summary: dict[str, Any]
+    final_estimates: dict[str, float]
+    out: str | None
+    plot: dict[str, Any] | None = None
+
+
+@dataclass
+class FailedJob:
+    """A job that failed, with its one-line error."""
+
+    name: str
+    error: str
+
+
+@dataclass
+class CampaignState:
+    """Everything the report is made from (``campaign.json`` is its JSON form)."""
+
+    scenarios: dict[str, str]
+    failure_time: float
+    reference_tau: float
+    failure: dict[str, Any]
+    """The failure scenario's actuators failure parameters (FMU names: failure_mode, ...)."""
+    controllers: tuple[str, ...]
+    runs: dict[str, RunRecord] = field(default_factory=dict)
+    monitor_study: list[dict[str, Any]] = field(default_factory=list)
+    selected: dict[str, Any] | None = None
+    coupling: dict[str, dict[str, Any]] = field(default_factory=dict)
+    monte_carlo: list[dict[str, Any]] = field(default_factory=list)
+    indi_derivatives: dict[str, float] = field(default_factory=dict)
+    failed: list[FailedJob] = field(default_factory=list)
+    wall_time: float = 0.0
+    workers: int = 1
+
+    def to_json(self) -> dict[str, Any]:
+        """The state as plain data, without the in-memory plot columns."""
+        data = dataclasses.asdict(self)
+        for run in data["runs"].values():
+            run.pop("plot")
+        return data
+
+
+def identifier_parameters(monitor: int, lam: float) -> dict[str, Any]:
+    """The identifier setting of a monitor-study row as run parameters."""
+    params: dict[str, Any] = {"identifier.monitor": monitor}
+    params.update({f"identifier.lambda_{c}": lam for c in CHANNELS})
     return params
 
 
-def monte_carlo_jobs(spec: dict[str, Any], base: dict[str, Any], identifier: dict[str, Any],
-                     indi: dict[str, Any]) -> list[dict[str, Any]]:
-    """Jobs of the Monte Carlo sweep: offsets [rad] x failure times [s] x controllers."""
-    offsets = spec.get("offsets", list(np.linspace(-0.35, 0.35, 8)))
-    times = spec.get("failure_times", [None])
-    controllers = spec.get("controllers", list(CONTROLLERS))
+def monte_carlo_jobs(mc: MonteCarloSettings, scenario: str, common: dict[str, Any],
+                     identifier: dict[str, Any], indi: dict[str, Any]) -> list[MonteCarloJob]:
+    """Jobs of the Monte Carlo sweep: offsets x failure times x controllers."""
     jobs = []
-    for i, (offset, tf, ctrl) in enumerate(itertools.product(offsets, times, controllers)):
+    for i, (offset, tf, ctrl) in enumerate(itertools.product(mc.offsets, mc.failure_times, mc.controllers)):
         params = {**identifier, "actuators.failure_offset": float(offset)}
         if tf is not None:
             params["actuators.failure_time"] = float(tf)
-        if ctrl == "INDI":
+        if ctrl in IDENTIFIED_BY:
             params.update(indi)
-        jobs.append({**base, "name": f"mc-{i:03d}-{ctrl}", "kind": "montecarlo", "controller": ctrl,
-                     "parameters": params})
+        jobs.append(MonteCarloJob(name=f"mc-{i:03d}-{ctrl}", scenario=scenario, controller=ctrl,
+                                  parameters=params, **common))
     return jobs
+
+
+class Campaign:
+    """One campaign: its settings, its executor and the state its jobs fill in."""
+
+    def __init__(self, out: Path, settings: CampaignSettings, executor: Executor,
+                 log: Callable[[str], None]) -> None:
+        self.out = Path(out)
+        self.settings = st = settings
+        self.executor = executor
+        self.log = log
+        self.t_start = time.perf_counter()
+        failure = load_scenario(st.failure_scenario)
+        load_scenario(st.nominal_scenario)  # fail early on a bad file
+        if failure.failure_time is None:
+            raise FtfcError(f"{st.failure_scenario}: the campaign's failure scenario has no [failure] time")
+        unknown = [c for c in st.controllers if c not in CONTROLLERS]
+        if unknown:
+            raise FtfcError(f"campaign controllers: unknown {unknown[0]!r} ({', '.join(CONTROLLERS)})")
+        self.failure_parameters = {k.split(".", 1)[1]: v for k, v in failure.actuator_parameters().items()}
+        self.scenario_identifier = {k.split(".", 1)[1]: v for k, v in failure.parameters.items()
+                                    if k.startswith("identifier.")}
+        self.scenarios = {"failure": str(st.failure_scenario), "nominal": str(st.nominal_scenario)}
+        self.common: dict[str, Any] = {"fmu_dir": str(st.fmu_dir), "stop_time": st.stop_time}
+        self.state = CampaignState(scenarios=self.scenarios, failure_time=failure.failure_time,
+                                   reference_tau=failure.reference_tau, failure=self.failure_parameters,
+                                   controllers=tuple(st.controllers), workers=executor.workers)
+        self.identifier: dict[str, Any] = {}
+        self.groups: dict[str, str] = {}
+
+    # ------------------------------------------------------------------ progress
+    def _progress(self, res: dict[str, Any]) -> None:
+        status = "ok" if res["ok"] else f"FAILED: {res['error']}"
+        self.log(f"[{time.perf_counter() - self.t_start:6.1f} s] {res['name']}: {status} ({res['wall_time']:.1f} s)")
+        if not res["ok"]:
+            self.state.failed.append(FailedJob(res["name"], res["error"]))
+
+    def _submit(self, group: str, jobs: list[Job]) -> list[Job]:
+        for job in jobs:
+            self.groups[job.name] = group
+        return jobs
+
+    # ------------------------------------------------------------------ stages
+    def study_flights(self) -> dict[str, str]:
+        """Stage 1: the PI flights with and without the failure; their results.csv paths."""
+        paths = {}
+        jobs = []
+        for case in ("failure", "nominal"):
+            name = f"study-PI-{'hardover' if case == 'failure' else 'nominal'}"
+            folder = self.out / "runs" / name
+            paths[case] = str(folder / "results.csv")
+            jobs.append(RunJob(name=name, scenario=self.scenarios[case], controller="PI", out=str(folder),
+                               **self.common))
+        for res in run_jobs(self.executor, self._submit("study", jobs), on_result=self._progress):
+            if not res["ok"]:
+                raise FtfcError(f"the study flight {res['name']} failed: {res['error']}")
+        return paths
+
+    def monitor_study(self, flights: dict[str, str]) -> None:
+        """Stage 2: every (forgetting factor, monitor) re-identifies the study flights."""
+        st = self.settings
+        jobs = []
+        for lam, mon in itertools.product(st.lambdas, st.monitors):
+            settings = {**self.scenario_identifier, "monitor": mon, **{f"lambda_{c}": lam for c in CHANNELS}}
+            jobs.append(ReidentifyJob(name=f"monitor-{MONITORS[mon].replace(' ', '_')}-lambda{lam:g}",
+                                      results=flights["failure"], nominal_results=flights["nominal"],
+                                      failure_time=self.state.failure_time, settings=settings,
+                                      failure=self.failure_parameters))
+        rows = [r for r in run_jobs(self.executor, self._submit("monitor", jobs), on_result=self._progress)
+                if r["ok"]]
+        if not rows:
+            raise FtfcError("every monitor-study job failed")
+        for r in rows:
+            r["monitor"] = r["settings"]["monitor"]
+            r["lambda"] = r["settings"]["lambda_X"]
+        best = select(rows)
+        self.state.monitor_study = sorted(rows, key=lambda r: (r["monitor"], r["lambda"]))
+        self.state.selected = {"monitor": best["monitor"], "lambda": best["lambda"]}
+        self.identifier = identifier_parameters(best["monitor"], best["lambda"])
+        self.log(f"selected identifier setting: monitor {MONITORS[best['monitor']]}, lambda {best['lambda']:g}")
+
+    def _runs_of(self, ctrl: str, params: dict[str, Any]) -> list[Job]:
+        """The runs of stage 3 and the coupling study of one controller."""
+        from .report.figures import PLOT_STRIDE, plot_columns
+
+        jobs: list[Job] = []
+        for case in CASES:
+            name = run_name(ctrl, case)
+            jobs.append(RunJob(name=name, scenario=self.scenarios[case], controller=ctrl, parameters=dict(params),
+                               out=str(self.out / "runs" / name), plot_columns=plot_columns(),
+                               plot_stride=PLOT_STRIDE, **self.common))
+        if self.settings.coupling_study:
+            jobs += self._submit("coupling", [
+                RunJob(name=f"coupling-{ctrl}-{c}-{h:g}", scenario=self.scenarios["failure"], controller=ctrl,
+                       coupling=c, step_size=h, parameters=dict(params), record=metric_signals(), **self.common)
+                for c, h in COUPLING_STUDY])
+        self._submit("run", jobs[:len(CASES)])
+        return jobs
+
+    def main_runs(self) -> None:
+        """Stages 3-5; the laws identified by another law start when its no-failure run ends."""
+        first = [job for ctrl in self.settings.controllers if ctrl not in IDENTIFIED_BY
+                 for job in self._runs_of(ctrl, self.identifier)]
+        if self.settings.monte_carlo is not None and not any(c in IDENTIFIED_BY for c in self.settings.controllers):
+            first += self._monte_carlo({})
+        run_jobs(self.executor, first, on_result=self._on_result)
+
+    def _monte_carlo(self, indi: dict[str, Any]) -> list[Job]:
+        return self._submit("montecarlo", monte_carlo_jobs(self.settings.monte_carlo, self.scenarios["failure"],
+                                                           self.common, self.identifier, indi))
+
+    def _on_result(self, res: dict[str, Any]) -> list[Job] | None:
+        """Store a finished run; start what waited for it."""
+        self._progress(res)
+        group = self.groups.get(res["name"])
+        if res["ok"]:
+            if group == "coupling":
+                self.state.coupling[res["name"]] = res["summary"].get("metrics", {})
+            elif group == "montecarlo":
+                self.state.monte_carlo.append(res)
+            else:
+                self.state.runs[res["name"]] = RunRecord(res["summary"], res["final_estimates"], res["out"],
+                                                         res.get("plot"))
+        waiting = [c for c, source in IDENTIFIED_BY.items()
+                   if c in self.settings.controllers and res["name"] == run_name(source, "nominal")]
+        if not waiting:
+            return None
+        if not res["ok"]:
+            raise FtfcError(f"the {res['name']} run failed: {', '.join(waiting)} has no control derivatives")
+        self.state.indi_derivatives = {name: res["final_estimates"][name] for name in DERIVATIVES}
+        indi = {f"controller.{k}": v for k, v in self.state.indi_derivatives.items()}
+        more = [job for ctrl in waiting for job in self._runs_of(ctrl, {**self.identifier, **indi})]
+        if self.settings.monte_carlo is not None:
+            more += self._monte_carlo(indi)
+        return more
 
 
 def run_campaign(out: Path, workers: int | None = None, scheduler: str | None = None,
                  settings: CampaignSettings | None = None, executor: Executor | None = None,
-                 log: Callable[[str], None] = print, report: bool = True) -> dict[str, Any]:
+                 log: Callable[[str], None] = print, report: bool = True) -> CampaignState:
     """Run the campaign into ``out``; return everything the report is made from."""
     st = settings or CampaignSettings()
     out = Path(out)
     (out / "runs").mkdir(parents=True, exist_ok=True)
     t_start = time.perf_counter()
-    build_all(st.fmu_dir, log=lambda m: None)
-    failure = load_scenario(st.failure_scenario)
-    load_scenario(st.nominal_scenario)  # fail early on a bad file
-    if failure.failure_time is None:
-        raise FtfcError(f"{st.failure_scenario}: the campaign's failure scenario has no [failure] time")
-    base = {"fmu_dir": str(st.fmu_dir)}
-    if st.stop_time is not None:
-        base["stop_time"] = st.stop_time
+    build_project(st.fmu_dir, log=log)
     own = executor is None
     ex = executor or (DaskExecutor(scheduler) if scheduler else LocalExecutor(workers))
-    state: dict[str, Any] = {"runs": {}, "monitor_study": [], "coupling": {}, "monte_carlo": [], "failed": []}
-    n_done = [0]
-
-    def progress(res: dict[str, Any]) -> None:
-        n_done[0] += 1
-        status = "ok" if res["ok"] else f"FAILED: {res['error']}"
-        log(f"[{time.perf_counter() - t_start:6.1f} s] {res['name']}: {status} ({res['wall_time']:.1f} s)")
-        if not res["ok"]:
-            state["failed"].append({"name": res["name"], "error": res["error"]})
-
     try:
-        # 1. the study flights: the failure flight and its no-failure twin (false alarms)
-        study_out = out / "runs" / "study-PI-hardover"
-        nominal_out = out / "runs" / "study-PI-nominal"
-        studies = [{**base, "name": "study-PI-hardover", "kind": "run", "scenario": str(st.failure_scenario),
-                    "controller": "PI", "out": str(study_out)},
-                   {**base, "name": "study-PI-nominal", "kind": "run", "scenario": str(st.nominal_scenario),
-                    "controller": "PI", "out": str(nominal_out)}]
-        for res in run_jobs(ex, studies, on_result=progress):
-            if not res["ok"]:
-                raise FtfcError(f"the study flight {res['name']} failed: {res['error']}")
-        # 2. the monitor study
-        jobs = []
-        # the scenario's own identifier settings (e.g. its calibration window) hold offline too
-        scenario_ident = {k.split(".", 1)[1]: v for k, v in failure.parameters.items()
-                          if k.startswith("identifier.")}
-        for lam, mon in itertools.product(st.lambdas, st.monitors):
-            jobs.append({**base, "name": f"monitor-{MONITORS[mon].replace(' ', '_')}-lambda{lam:g}",
-                         "kind": "reidentify", "results": str(study_out / "results.csv"),
-                         "nominal_results": str(nominal_out / "results.csv"),
-                         "failure_time": failure.failure_time, "settings": {**scenario_ident, "monitor": mon, **{
-                             f"lambda_{c}": lam for c in CHANNELS}}})
-        rows = [r for r in run_jobs(ex, jobs, on_result=progress) if r["ok"]]
-        for r in rows:
-            r["monitor"] = r["settings"]["monitor"]
-            r["lambda"] = r["settings"]["lambda_X"]
-        if not rows:
-            raise FtfcError("every monitor-study job failed")
-        best = select(rows)
-        state["monitor_study"] = sorted(rows, key=lambda r: (r["monitor"], r["lambda"]))
-        state["selected"] = {"monitor": best["monitor"], "lambda": best["lambda"]}
-        ident = _identifier_parameters(state["selected"])
-        log(f"selected identifier setting: monitor {MONITORS[best['monitor']]}, lambda {best['lambda']:g}")
-        # 3.-5. the six runs, the coupling study and the Monte Carlo sweep
-        scen = {"failure": str(st.failure_scenario), "nominal": str(st.nominal_scenario)}
-        from .report.page import PLOT_STRIDE, plot_columns
-
-        plot = {"plot_columns": plot_columns(), "plot_stride": PLOT_STRIDE}
-        first = []
-        for ctrl in st.controllers:
-            if ctrl == "INDI":
-                continue
-            for case, path in scen.items():
-                name = f"{ctrl}-{case}"
-                first.append({**base, **plot, "name": name, "kind": "run", "scenario": path, "controller": ctrl,
-                              "parameters": dict(ident), "out": str(out / "runs" / name), "plots": False})
-        indi_jobs: list[dict[str, Any]] = []
-
-        def coupling_jobs(ctrl: str, params: dict[str, Any]) -> list[dict[str, Any]]:
-            if not st.coupling_study:
-                return []
-            return [{**base, "name": f"coupling-{ctrl}-{c}-{h:g}", "kind": "run", "scenario": scen["failure"],
-                     "controller": ctrl, "coupling": c, "step_size": h, "parameters": params,
-                     "record": metric_signals()}
-                    for c, h in (("gauss-seidel", 0.01), ("jacobi", 0.005), ("gauss-seidel", 0.005))]
-
-        for ctrl in st.controllers:
-            if ctrl != "INDI":
-                first += coupling_jobs(ctrl, dict(ident))
-
-        def after(res: dict[str, Any]) -> list[dict[str, Any]] | None:
-            progress(res)
-            if res["ok"]:
-                _store(state, res)
-            if res["name"] == "ANDI-nominal" and "INDI" in st.controllers:
-                if not res["ok"]:
-                    raise FtfcError("the ANDI no-failure run failed: INDI has no control derivatives")
-                derivs = {name: res["final_estimates"][name] for name in DERIVATIVES}
-                state["indi_derivatives"] = derivs
-                indi = {f"controller.{k}": v for k, v in derivs.items()}
-                more = []
-                for case, path in scen.items():
-                    name = f"INDI-{case}"
-                    more.append({**base, **plot, "name": name, "kind": "run", "scenario": path, "controller": "INDI",
-                                 "parameters": {**ident, **indi}, "out": str(out / "runs" / name), "plots": False})
-                more += coupling_jobs("INDI", {**ident, **indi})
-                if st.monte_carlo is not None:
-                    more += monte_carlo_jobs(st.monte_carlo, {**base, "scenario": scen["failure"]}, ident, indi)
-                indi_jobs.extend(more)
-                return more
-            return None
-
-        run_jobs(ex, first, on_result=after)
+        campaign = Campaign(out, st, ex, log)
+        campaign.t_start = t_start
+        campaign.monitor_study(campaign.study_flights())
+        campaign.main_runs()
     finally:
         if own:
             ex.close()
-    state["wall_time"] = time.perf_counter() - t_start
-    state["workers"] = ex.workers
-    state["failure_time"] = failure.failure_time
-    state["reference_tau"] = failure.reference_tau
-    state["scenarios"] = {"failure": str(st.failure_scenario), "nominal": str(st.nominal_scenario)}
-    saved = {**state, "runs": {n: {k: v for k, v in r.items() if k != "plot"} for n, r in state["runs"].items()}}
-    write_json(saved, out / "campaign.json", indent=1)
+    state = campaign.state
+    state.wall_time = time.perf_counter() - t_start
+    write_json(state.to_json(), out / "campaign.json", indent=1)
     if report:
-        from .report.page import write_report
+        from .report import write_report
 
         write_report(out, state)
         log(f"report: {out / 'index.html'}")
-    log(f"campaign finished in {time.perf_counter() - t_start:.1f} s (runs {state['wall_time']:.1f} s) with "
-        f"{ex.workers} worker(s); {len(state['failed'])} job(s) failed")
+    log(f"campaign finished in {time.perf_counter() - t_start:.1f} s (runs {state.wall_time:.1f} s) with "
+        f"{ex.workers} worker(s); {len(state.failed)} job(s) failed")
     return state
-
-
-def _store(state: dict[str, Any], res: dict[str, Any]) -> None:
-    name = res["name"]
-    if name.startswith("coupling-"):
-        state["coupling"][name] = res["summary"].get("metrics", {})
-    elif name.startswith("mc-"):
-        state["monte_carlo"].append(res)
-    else:
-        state["runs"][name] = {"summary": res["summary"], "final_estimates": res["final_estimates"],
-                               "out": res["out"], "plot": res.get("plot")}

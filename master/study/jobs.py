@@ -1,8 +1,15 @@
-"""The kinds of campaign job a worker executes (see ftfc.study.executor)."""
+"""The jobs a campaign worker runs, as small dataclasses (see ``ftfc.study.executor``).
+
+Every job has a ``name`` and an ``execute()`` that returns a plain dict (picklable, so Dask
+and local processes move it alike). A :class:`RunJob` is one scenario run; a
+:class:`MonteCarloJob` a run scored controllable or not; a :class:`ReidentifyJob` the offline
+re-identification of recorded flights with other identifier settings (the monitor study).
+"""
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -14,53 +21,91 @@ from .metrics import metric_signals
 from .monitor_study import cruise_window, score
 
 
-def run_job(job: dict[str, Any]) -> dict[str, Any]:
-    """One scenario run; writes results into job["out"] when given; returns the summary and
-    the identifier's final estimates."""
-    from ..run import run_scenario
-
-    run = run_scenario(job["scenario"], controller=job.get("controller"), out=job.get("out"),
-                       coupling=job.get("coupling"), step_size=job.get("step_size"),
-                       stop_time=job.get("stop_time"), record=job.get("record"),
-                       parameters=job.get("parameters"), fmu_dir=job["fmu_dir"], build=False,
-                       plots=job.get("plots", False))
-    final = {name: float(run.results[f"identifier.{name}"][-1]) for name in ESTIMATES
-             if f"identifier.{name}" in run.results}
-    out = {"summary": run.summary, "final_estimates": final, "out": job.get("out")}
-    if job.get("plot_columns"):
-        # what the report draws, every plot_stride-th recorded sample (the whole file is on disk)
-        stride = int(job.get("plot_stride", 1))
-        res = run.results
-        out["plot"] = {name: res[name][::stride].copy() for name in ["time", *job["plot_columns"]] if name in res}
-    return out
+def run_name(controller: str, case: str) -> str:
+    """The name of a campaign run: controller and case (``PI-failure``, ``ANDI-nominal``)."""
+    return f"{controller}-{case}"
 
 
-def reidentify_job(job: dict[str, Any]) -> dict[str, Any]:
-    """Offline re-identification of a recorded failure run (and its no-failure twin) with
-    other identifier settings, scored by ``monitor_study.score``."""
-    from ftfc_fmus.identifier.model import PARAMETERS
-    from ftfc_fmus.identifier.offline import identify, input_columns
+@dataclass
+class RunJob:
+    """One scenario run; writes its results into ``out`` when given."""
 
-    def run(path: str) -> tuple[Any, dict[str, np.ndarray]]:
+    name: str
+    scenario: str
+    controller: str
+    fmu_dir: str
+    out: str | None = None
+    coupling: str | None = None
+    step_size: float | None = None
+    stop_time: float | None = None
+    record: list[str] | None = None
+    parameters: dict[str, Any] = field(default_factory=dict)
+    plots: bool = False
+    plot_columns: list[str] | None = None
+    """Signals to hand back for the report's figures (every ``plot_stride``-th sample)."""
+    plot_stride: int = 1
+
+    def execute(self) -> dict[str, Any]:
+        """The run's summary, the identifier's final estimates and the plot columns."""
+        from ..run import run_scenario
+
+        run = run_scenario(self.scenario, controller=self.controller, out=self.out, coupling=self.coupling,
+                           step_size=self.step_size, stop_time=self.stop_time, record=self.record,
+                           parameters=self.parameters, fmu_dir=self.fmu_dir, build=False, plots=self.plots)
+        final = {name: float(run.results[f"identifier.{name}"][-1]) for name in ESTIMATES
+                 if f"identifier.{name}" in run.results}
+        out: dict[str, Any] = {"summary": run.summary, "final_estimates": final, "out": self.out}
+        if self.plot_columns:
+            res = run.results
+            out["plot"] = {name: res[name][::self.plot_stride].copy() for name in ["time", *self.plot_columns]
+                           if name in res}
+        return out
+
+
+@dataclass
+class MonteCarloJob(RunJob):
+    """One Monte Carlo run: metrics only, scored by :func:`controllable`."""
+
+    def execute(self) -> dict[str, Any]:
+        """Metrics, wall time, the verdict and the varied parameters."""
+        job = RunJob(**{**self.__dict__, "out": None, "record": metric_signals(), "plot_columns": None})
+        summary = job.execute()["summary"]
+        m = summary.get("metrics", {})
+        return {"summary": {"metrics": m, "wall_time": summary["wall_time"]}, "controllable": controllable(m),
+                "parameters": self.parameters, "controller": self.controller}
+
+
+@dataclass
+class ReidentifyJob:
+    """Offline re-identification of a recorded failure flight (and its no-failure twin) with
+    identifier ``settings``, scored by ``monitor_study.score``; ``failure`` holds the
+    actuators' failure parameters of the flight (what the estimates should become)."""
+
+    name: str
+    results: str
+    failure_time: float
+    settings: dict[str, Any]
+    failure: dict[str, Any]
+    nominal_results: str | None = None
+
+    def execute(self) -> dict[str, Any]:
+        """The settings, their score and the cruise window used."""
+        from ftfc_fmus.identifier.model import PARAMETERS
+
+        res, ident = self._identify(self.results)
+        nominal = self._identify(self.nominal_results)[1] if self.nominal_results else None
+        cruise = cruise_window(res.time, res["pilot.p_ref"], res["pilot.q_ref"], res["pilot.beta_ref"],
+                               after=self.failure_time)
+        calibration_end = self.settings.get("calibration_end", PARAMETERS["calibration_end"].default)
+        s = score(ident, self.failure_time, cruise, calibration_end, self.failure, nominal)
+        return {"settings": self.settings, "score": s, "cruise": cruise}
+
+    def _identify(self, path: str) -> tuple[Any, dict[str, np.ndarray]]:
+        from ftfc_fmus.identifier.offline import identify, input_columns
+
         res = read_csv(Path(path))
         cols = input_columns(list(res.names))
-        return res, identify(res.time, {k: res[c] for k, c in cols.items()}, **job["settings"])
-
-    res, ident = run(job["results"])
-    nominal = run(job["nominal_results"])[1] if job.get("nominal_results") else None
-    cruise = cruise_window(res.time, res["pilot.p_ref"], res["pilot.q_ref"], res["pilot.beta_ref"],
-                           after=job["failure_time"])
-    calibration_end = job["settings"].get("calibration_end", PARAMETERS["calibration_end"][1])
-    s = score(ident, job["failure_time"], cruise, calibration_end, nominal)
-    return {"settings": job["settings"], "score": s, "cruise": cruise}
-
-
-def monte_carlo_job(job: dict[str, Any]) -> dict[str, Any]:
-    """One Monte Carlo run: metrics only, scored controllable or not (see campaign.py)."""
-    out = run_job({**job, "out": None, "record": metric_signals()})
-    m = out["summary"].get("metrics", {})
-    return {"summary": {"metrics": m, "wall_time": out["summary"]["wall_time"]}, "controllable":
-            controllable(m), "parameters": job.get("parameters"), "controller": job.get("controller")}
+        return res, identify(res.time, {k: res[c] for k, c in cols.items()}, **self.settings)
 
 
 def controllable(metrics: dict[str, Any]) -> bool:
@@ -74,4 +119,4 @@ def controllable(metrics: dict[str, Any]) -> bool:
     return bool(ok)
 
 
-JOB_KINDS = {"run": run_job, "reidentify": reidentify_job, "montecarlo": monte_carlo_job}
+Job = RunJob | MonteCarloJob | ReidentifyJob

@@ -9,8 +9,9 @@ the FMU's own model code) and is scored on
   calibration window, resets of the symmetric channels X, Z, M after the (asymmetric)
   aileron failure, and every reset after the calibration window when the same setting
   re-identifies the same flight without the failure;
-- parameter error after the failure: relative error of Cl_da against 0.5 x its truth value
-  (eq. 1.4 halves the aileron effectiveness), at the end of the run, and how long after the
+- parameter error after the failure: relative error of Cl_da against the value the failure
+  leaves (``expected_cl_da``: 0.5 x its truth value for the seed 000 hardover, eq. 1.4
+  halves the aileron effectiveness), at the end of the run, and how long after the
   failure the estimate takes to come within SETTLE_BAND of that value for good (on the
   noise-free flight every setting that resets ends with an exact estimate: the time tells
   them apart).
@@ -73,11 +74,23 @@ def cruise_window(time: np.ndarray, p_ref: np.ndarray, q_ref: np.ndarray, beta_r
     return best
 
 
+def expected_cl_da(failure: dict[str, Any]) -> float:
+    """The Cl_da the identifier should find after the failure of the actuators' parameters
+    ``failure`` (FMU parameter names, e.g. failure_mode, failure_offset): the actuators'
+    own ``expected_derivatives`` (eq. 1.4 for the hardover), the truth if it leaves Cl_da."""
+    from ftfc_fmus.actuators.model import FailureConfig, expected_derivatives
+
+    aero = citation().aero
+    return expected_derivatives(aero, FailureConfig(**failure)).get("Cl_da", aero["Cl_da"])
+
+
 def score(ident: dict[str, np.ndarray], failure_time: float, cruise: tuple[float, float] | None,
-          calibration_end: float, nominal: dict[str, np.ndarray] | None = None) -> dict[str, Any]:
+          calibration_end: float, failure: dict[str, Any],
+          nominal: dict[str, np.ndarray] | None = None) -> dict[str, Any]:
     """Score one offline identification (the dict of ``identify``/``reidentify``) of the
-    failure flight; ``nominal``, the same setting on the same flight without the failure,
-    adds every reset it makes after the calibration window to the false alarms."""
+    failure flight with the actuators' failure parameters ``failure``; ``nominal``, the same
+    setting on the same flight without the failure, adds every reset it makes after the
+    calibration window to the false alarms."""
     t = ident["time"]
     delays: dict[str, float | None] = {}
     false_alarms = 0
@@ -98,7 +111,7 @@ def score(ident: dict[str, np.ndarray], failure_time: float, cruise: tuple[float
             inc = np.flatnonzero(np.diff(nominal[f"resets_{c}"]) > 0) + 1
             nominal_alarms += int(np.sum(nominal["time"][inc] > calibration_end))
     false_alarms += nominal_alarms
-    failed_cl_da = 0.5 * citation().aero["Cl_da"]     # eq. 1.4: half the aileron acts
+    failed_cl_da = expected_cl_da(failure)
     cl_da_error = abs(ident["Cl_da"][-1] - failed_cl_da) / abs(failed_cl_da)
     cl_da_settle = settling_time(t, ident["Cl_da"], failed_cl_da, failure_time)
     detected = [c for c in ASYMMETRIC if delays[c] is not None]

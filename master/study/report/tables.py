@@ -1,0 +1,137 @@
+"""The campaign report's tables as data: each function returns (headers, rows of text), the
+page renders them (``page.html_table``); numbers in SI inside, degrees only in the text."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from ftfc_fmus.common.units import DEG
+
+from ..jobs import run_name
+from ..monitor_study import ASYMMETRIC, MONITORS, SETTLE_BAND
+
+Table = tuple[list[str], list[list[str]]]
+
+
+def fmt(x: Any, scale: float = 1.0, digits: int = 2) -> str:
+    """A number as text (``x * scale`` with ``digits`` decimals); missing or non-finite: '-'."""
+    if x is None or (isinstance(x, float) and not math.isfinite(x)):
+        return "-"
+    return f"{x * scale:.{digits}f}"
+
+
+def deg(x: Any, digits: int = 2) -> str:
+    """An angle or rate [rad, rad/s] as text in degrees."""
+    return "-" if x is None else fmt(x / DEG, 1.0, digits)
+
+
+def flat_metrics(metrics: dict[str, Any]) -> dict[str, Any]:
+    """One level: nested dicts become key.subkey."""
+    flat: dict[str, Any] = {}
+    for k, v in metrics.items():
+        if isinstance(v, dict):
+            for k2, v2 in flat_metrics(v).items():
+                flat[f"{k}.{k2}"] = v2
+        else:
+            flat[k] = v
+    return flat
+
+
+def run_metrics(state: Any, ctrl: str, case: str) -> dict[str, Any]:
+    """The metrics of one run of the campaign ({} if it did not run)."""
+    run = state.runs.get(run_name(ctrl, case))
+    return run.summary.get("metrics", {}) if run is not None else {}
+
+
+HANDLING_HEADERS = [
+    "run", "RMS p err before [deg/s]", "RMS p err after", "RMS q err before", "RMS q err after",
+    "RMS beta err before [deg]", "RMS beta err after", "E_std p after [deg/s]", "E_Cstd p after [-]",
+    "bank excursion at failure [deg]", "peak bank [deg]", "peak pitch [deg]", "altitude loss [m]",
+    "time to recover [s]", "detection delay L/N/Y [s]",
+]
+
+
+def handling_table(state: Any) -> Table:
+    """Handling qualities of every run, the no-failure runs first."""
+    rows = []
+    for case in ("nominal", "failure"):
+        for ctrl in state.controllers:
+            if run_name(ctrl, case) not in state.runs:
+                continue
+            m = run_metrics(state, ctrl, case)
+            dd = m.get("detection_delay", {}) or {}
+            failed = case == "failure"
+            rows.append([
+                run_name(ctrl, case),
+                deg(m.get("rms_p_error_before")), deg(m.get("rms_p_error_after")),
+                deg(m.get("rms_q_error_before")), deg(m.get("rms_q_error_after")),
+                deg(m.get("rms_beta_error_before")), deg(m.get("rms_beta_error_after")),
+                deg((m.get("e_std_after") or {}).get("p")), fmt((m.get("e_cstd_after") or {}).get("p"), 1.0, 3),
+                deg(m.get("bank_excursion"), 1) if failed else "-",
+                deg(m.get("peak_bank_all"), 1), deg(m.get("peak_pitch_all"), 1),
+                fmt(m.get("altitude_loss"), 1.0, 1) if failed else "-",
+                fmt(m.get("time_to_recover"), 1.0, 2) if failed else "-",
+                " / ".join(fmt(dd.get(c), 1.0, 2) for c in ASYMMETRIC) if failed else "-",
+            ])
+    return HANDLING_HEADERS, rows
+
+
+def monitor_table(state: Any) -> Table:
+    """The monitor study: delays per channel, false alarms, Cl_da settling and error."""
+    sel = state.selected or {}
+    rows = []
+    for r in state.monitor_study:
+        s = r["score"]
+        mark = "selected" if (r["monitor"], r["lambda"]) == (sel.get("monitor"), sel.get("lambda")) else ""
+        rows.append([MONITORS[r["monitor"]], f"{r['lambda']:g}"]
+                    + [fmt(s["delays"].get(c), 1.0, 2) for c in ("L", "N", "Y", "X", "Z", "M")]
+                    + [str(s["false_alarms"]), fmt(s.get("cl_da_settle"), 1.0, 2), fmt(s["cl_da_error"], 100.0, 1),
+                       mark])
+    headers = (["monitor", "lambda"] + [f"delay {c} [s]" for c in ("L", "N", "Y", "X", "Z", "M")]
+               + ["false alarms", f"Cl_da within {SETTLE_BAND * 100:g} % after [s]", "Cl_da error at the end [%]",
+                  "selected"])
+    return headers, rows
+
+
+COUPLING_COLUMNS = (("jacobi", 0.01), ("gauss-seidel", 0.01), ("jacobi", 0.005), ("gauss-seidel", 0.005))
+
+
+def coupling_values(state: Any) -> dict[str, dict[str, float | None]]:
+    """RMS roll-rate error after the failure [rad/s] per controller and (coupling, step); the
+    Jacobi 0.01 s value is the campaign's own failure run."""
+    values = {}
+    for ctrl in state.controllers:
+        vals = {}
+        for c, h in COUPLING_COLUMNS:
+            if (c, h) == ("jacobi", 0.01):
+                m = run_metrics(state, ctrl, "failure")
+            else:
+                m = state.coupling.get(f"coupling-{ctrl}-{c}-{h:g}", {})
+            vals[f"{c} {h:g} s"] = m.get("rms_p_error_after") if m else None
+        values[ctrl] = vals
+    return values
+
+
+def coupling_table(state: Any) -> Table:
+    """Jacobi against Gauss-Seidel at two steps."""
+    rows = [[ctrl] + [deg(v) for v in vals.values()] for ctrl, vals in coupling_values(state).items()]
+    return ["controller"] + [f"RMS p err after failure, {c} {h:g} s [deg/s]" for c, h in COUPLING_COLUMNS], rows
+
+
+def derivative_table(state: Any, truth: dict[str, float]) -> Table:
+    """INDI's fixed control derivatives (the ANDI no-failure run's final estimates)."""
+    rows = [[k, f"{v:.4f}", f"{truth[k]:.4f}"] for k, v in state.indi_derivatives.items()]
+    return ["derivative", "value [1/rad]", "truth [1/rad]"], rows
+
+
+def monte_carlo_table(state: Any) -> Table:
+    """The Monte Carlo runs: offset, failure time, verdict, peak bank."""
+    rows = []
+    for r in sorted(state.monte_carlo, key=lambda r: (r["controller"], r["parameters"]["actuators.failure_offset"])):
+        p = r["parameters"]
+        rows.append([r["controller"], f"{p['actuators.failure_offset']:.3f}",
+                     fmt(p.get("actuators.failure_time"), 1.0, 1),
+                     "yes" if r["controllable"] else "no", deg(r["summary"]["metrics"].get("peak_bank_after"), 1)])
+    headers = ["controller", "hardover offset [rad]", "failure time [s]", "controllable", "peak bank after [deg]"]
+    return headers, rows
