@@ -36,7 +36,7 @@ ROOT = Path(__file__).resolve().parent.parent
 EXAMPLE = ROOT / "examples" / "custom_controller"
 LAWS = {
     "PI": lambda: PILaw(),
-    "ANDI": lambda: ANDILaw(engage=EngageConfig(engage_time=2.0)),
+    "ANDI": lambda: ANDILaw(engage=EngageConfig(andi_engage_time=2.0)),
     "INDI": lambda: INDILaw(),
 }
 TF = H.FAILURE_TIME
@@ -57,7 +57,7 @@ def test_positive_rate_errors_give_negative_deflections(name):
     """Cl_da, Cm_de, Cn_dr < 0: a positive error in p, q, r asks for negative da, de, dr."""
     law = LAWS[name]()
     if isinstance(law, ANDILaw):
-        law.engage_config.engage_time = 0.0
+        law.engage_config.andi_engage_time = 0.0
     s = inputs()
     de0, da0, dr0 = law.step(s, 0.0, 0.01)
     s.p, s.q, s.r = -0.05, -0.05, -0.05        # errors +0.05 rad/s (r_c = 0 at beta = 0)
@@ -154,7 +154,7 @@ def test_andi_inversion_solves_the_rotational_equations():
     rng = random.Random(3)
     model = AirframeModel()
     ac = model.aircraft
-    law = ANDILaw(engage=EngageConfig(engage_time=0.0))
+    law = ANDILaw(engage=EngageConfig(andi_engage_time=0.0))
     est = H.truth_estimates()
     for _ in range(20):
         V, alpha, beta = rng.uniform(70, 120), rng.uniform(0.0, 0.12), rng.uniform(-0.05, 0.05)
@@ -174,7 +174,7 @@ def test_andi_inversion_solves_the_rotational_equations():
 
 
 def test_andi_flies_pi_until_engaged_then_resets_integrators():
-    andi = ANDILaw(engage=EngageConfig(engage_time=1.0))
+    andi = ANDILaw(engage=EngageConfig(andi_engage_time=1.0))
     pi = PILaw()
     s = inputs(p=-0.01, q=0.005, beta=0.003, p_ref=0.02)
     for k in range(100):
@@ -186,7 +186,8 @@ def test_andi_flies_pi_until_engaged_then_resets_integrators():
 
 
 def test_andi_engages_on_convergence():
-    law = ANDILaw(engage=EngageConfig(engage_time=-1.0, on_convergence=True, window=1.0, tol=0.05))
+    law = ANDILaw(engage=EngageConfig(andi_engage_time=-1.0, engage_on_convergence=True,
+                                      convergence_window=1.0, convergence_tol=0.05))
     s = inputs()
     s.Cl_da = 0.0                                   # identifier not started: not converged
     for k in range(200):
@@ -215,8 +216,8 @@ def test_andi_guard_rejects_wrong_sign_and_limits_small_estimates():
 @pytest.mark.parametrize("bad", [+0.185, -1e-6, 0.0, float("nan")])
 def test_andi_bad_aileron_estimate_does_not_command_full_deflection(bad):
     """A roll-rate error of 5 deg/s with a wrong-signed, zero, NaN or near-zero Cl_da."""
-    ref = ANDILaw(engage=EngageConfig(engage_time=0.0))
-    law = ANDILaw(engage=EngageConfig(engage_time=0.0))
+    ref = ANDILaw(engage=EngageConfig(andi_engage_time=0.0))
+    law = ANDILaw(engage=EngageConfig(andi_engage_time=0.0))
     s = inputs(p=-5 * DEG)
     assert law.step(s, 0.0, 0.01) == ref.step(s, 0.0, 0.01)
     good = ref.step(s, 0.01, 0.01)[1]
@@ -226,7 +227,7 @@ def test_andi_bad_aileron_estimate_does_not_command_full_deflection(bad):
     assert abs(da) < 0.5 * 0.65
     if bad == -1e-6:
         # clamped to the floor: the law flies as with Cl_da = 0.25 x prior (about 4x the command)
-        floor = ANDILaw(engage=EngageConfig(engage_time=0.0))
+        floor = ANDILaw(engage=EngageConfig(andi_engage_time=0.0))
         s_floor = inputs(p=-5 * DEG)
         floor.step(s_floor, 0.0, 0.01)
         s_floor.Cl_da = -0.25 * 0.185
@@ -239,7 +240,7 @@ def test_andi_bad_aileron_estimate_does_not_command_full_deflection(bad):
 
 
 def test_andi_non_finite_estimate_holds_commands():
-    law = ANDILaw(engage=EngageConfig(engage_time=0.0))
+    law = ANDILaw(engage=EngageConfig(andi_engage_time=0.0))
     s = inputs(p=-0.01)
     before = law.step(s, 0.0, 0.01)
     s.Cl_0 = float("nan")
@@ -314,7 +315,7 @@ def _validation(law, estimate_delay: float = 0.04, detect_delay: float = 0.03) -
 
 @pytest.fixture(scope="module")
 def hardover():
-    eng = EngageConfig(engage_time=5.0)
+    eng = EngageConfig(andi_engage_time=5.0)
     return {"PI": _validation(PILaw()), "ANDI": _validation(ANDILaw(engage=eng)),
             "INDI": _validation(INDILaw())}
 
@@ -356,7 +357,7 @@ def test_hardover_roll_rate_error_at_most_1_deg_per_s(hardover, name):
 
 def test_andi_with_a_slow_identifier_stays_controllable():
     """Estimates 0.2 s after the failure (five times the project identifier's latency)."""
-    f = _validation(ANDILaw(engage=EngageConfig(engage_time=5.0)), estimate_delay=0.2, detect_delay=0.05)
+    f = _validation(ANDILaw(engage=EngageConfig(andi_engage_time=5.0)), estimate_delay=0.2, detect_delay=0.05)
     assert bank_excursion(f) < 20 * DEG
     assert f.rms("e_beta", TF, TF + 60) < 0.5 * DEG
 
@@ -367,7 +368,7 @@ def test_oracle_andi_misses_one_deg_per_s():
     servo and the half-effective aileron let the 6.3 rad/s2 hardover roll the aircraft
     before the law can cancel it (benchmarks/hardover_bound.py: no law at all gets below
     0.92 deg/s)."""
-    f = _validation(ANDILaw(engage=EngageConfig(engage_time=5.0)), estimate_delay=0.01, detect_delay=0.01)
+    f = _validation(ANDILaw(engage=EngageConfig(andi_engage_time=5.0)), estimate_delay=0.01, detect_delay=0.01)
     assert rms_p_after(f) > 1.0 * DEG
     assert f.peak("e_p", TF, TF + 1) > 15 * DEG
 
@@ -426,7 +427,7 @@ def _law_of(name: str, engage_time: float):
     if name == "ControllerPI":
         return PILaw()
     if name == "ControllerANDI":
-        return ANDILaw(engage=EngageConfig(engage_time=engage_time))
+        return ANDILaw(engage=EngageConfig(andi_engage_time=engage_time))
     return INDILaw()
 
 

@@ -2,14 +2,12 @@
 
 from __future__ import annotations
 
-from ..airframe.model import AirframeModel
-from ..airframe.trim import trim
+from ..airframe.trim import default_trim
 from ..common.aircraft import citation
 from ..common.contract import ACTUATOR_INPUTS, ACTUATOR_OUTPUTS
 from ..common.fmi import ComponentSlave, ParameterError
-from .model import SURFACES, ActuatorModel, FailureConfig, ServoConfig
-
-_NAMES = {"de": "elevator", "da": "aileron", "dr": "rudder"}
+from ..common.parameters import config_from, parameters_of
+from .model import SURFACES, ActuatorModel, FailureConfig, ServoConfig, servo_parameters, servos_from
 
 
 class Actuators(ComponentSlave):
@@ -32,40 +30,9 @@ class Actuators(ComponentSlave):
         ac = citation()
         # Start at the trim of the data file's default flight condition, so an importer that
         # sets nothing (e.g. fmpy.ssp) starts trimmed; the master sets de0 from the airframe.
-        start = {"de": trim(AirframeModel(ac), ac.trim_altitude, ac.trim_airspeed).de, "da": 0.0, "dr": 0.0}
-        for s in SURFACES:
-            lo, hi = ac.limits[s]
-            self.real(f"{s}0", start[s], "parameter", "rad",
-                      f"initial {_NAMES[s]} position (default: trim at the data file's default condition)")
-            self.real(f"bandwidth_{s}", ac.bandwidth, "parameter", "rad/s", f"{_NAMES[s]} servo bandwidth")
-            self.real(f"{s}_min", lo, "parameter", "rad", f"{_NAMES[s]} lower position limit")
-            self.real(f"{s}_max", hi, "parameter", "rad", f"{_NAMES[s]} upper position limit")
-            self.real(f"rate_limit_{s}", 0.0, "parameter", "rad/s", f"{_NAMES[s]} rate limit (0: none)")
-        d = FailureConfig()
-        self.integer("failure_mode", d.failure_mode, "parameter",
-                     "0 none, 1 hardover of one split surface, 2 lock-in-place, "
-                     "3 loss of effectiveness, 4 floating, 5 runaway")
-        self.integer("failure_surface", d.failure_surface, "parameter",
-                     "failed surface: 0 elevator, 1 aileron, 2 rudder")
-        self.real("failure_offset", d.failure_offset, "parameter", "rad",
-                  "hardover: deflection of the stuck half (applied = share*u + offset, clipped)")
-        self.real("failure_share", d.failure_share, "parameter", "1",
-                  "hardover: share of the healthy half in the total deflection")
-        self.real("failure_factor", d.failure_factor, "parameter", "1",
-                  "loss of effectiveness: applied = factor*u, factor in [0, 1]")
-        self.real("failure_time", d.failure_time, "parameter", "s",
-                  "failure start: first communication point at or after it (negative: never)")
-        self.boolean("lock_at_angle", d.lock_at_angle, "parameter",
-                     "lock-in-place: lock at lock_angle (false: freeze where the surface is)")
-        self.real("lock_angle", d.lock_angle, "parameter", "rad",
-                  "lock-in-place: lock angle when lock_at_angle is true")
-        self.real("runaway_rate", d.runaway_rate, "parameter", "rad/s",
-                  "runaway: rate towards a limit (sign = direction)")
-        self.real("float_gain", d.float_gain, "parameter", "1",
-                  "floating: the surface is commanded with float_gain*alpha (-1: trailing edge "
-                  "weathervanes into the flow)")
-        self.real("float_share", d.float_share, "parameter", "1",
-                  "floating: share of the healthy part (0: whole surface floats, 0.5: one of two halves)")
+        servos = [ServoConfig(s, ac.bandwidth, *ac.limits[s]) for s in SURFACES]
+        self.declare_parameters(servo_parameters(servos, (default_trim().de, 0.0, 0.0)))
+        self.declare_parameters(parameters_of(FailureConfig))
         for name in ACTUATOR_INPUTS:
             self.signal(name, "input")
         for name in ACTUATOR_OUTPUTS:
@@ -74,17 +41,8 @@ class Actuators(ComponentSlave):
 
     def initialize(self) -> None:
         try:
-            servos = [ServoConfig(s, getattr(self, f"bandwidth_{s}"), getattr(self, f"{s}_min"),
-                                  getattr(self, f"{s}_max"), getattr(self, f"rate_limit_{s}"))
-                      for s in SURFACES]
-            failure = FailureConfig(
-                failure_mode=self.failure_mode, failure_surface=self.failure_surface,
-                failure_offset=self.failure_offset, failure_share=self.failure_share,
-                failure_factor=self.failure_factor, failure_time=self.failure_time,
-                lock_at_angle=self.lock_at_angle, lock_angle=self.lock_angle,
-                runaway_rate=self.runaway_rate, float_gain=self.float_gain,
-                float_share=self.float_share)
-            initial = [getattr(self, f"{s}0") for s in SURFACES]
+            servos, initial = servos_from(self.__dict__)
+            failure = config_from(FailureConfig, self.__dict__)
             self._model = ActuatorModel(servos, failure, initial)
         except ValueError as exc:
             raise ParameterError(str(exc)) from None

@@ -51,30 +51,49 @@ or if ``fail`` is true in that call (latched); the step from ``t`` to ``t + h`` 
 uses the failed law, so the first failed output is the one at ``t + h``, and every output
 up to and including ``t`` is bit-identical to the healthy servo.
 
-The field names of :class:`ServoConfig` and :class:`FailureConfig` match the FMU's
-parameter names, and every validation error names that parameter and its value.
+FMU parameters, declared once here: the fields of :class:`FailureConfig` are the failure
+parameters (made with ``parameters.param``: name, unit, description, default), and
+``SERVO_PARAMETERS`` names the servo parameters of each surface (``servo_parameters``
+gives their table, ``servos_from`` builds the servos back). Every validation error names
+the FMU parameter and its value.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from enum import IntEnum
+from typing import Any
 
-SURFACES = ("de", "da", "dr")
-"""Surfaces in model order: elevator, aileron, rudder (index = ``failure_surface``)."""
+from ..common.aircraft import SURFACES  # model order: elevator, aileron, rudder (= failure_surface)
+from ..common.parameters import Param, param
+
+SURFACE_WORDS: dict[str, str] = dict(zip(SURFACES, ("elevator", "aileron", "rudder"), strict=True))
+"""The name of each surface symbol of ``SURFACES``."""
+
+SURFACE_NAMES: dict[str, int] = {SURFACE_WORDS[s]: i for i, s in enumerate(SURFACES)}
+"""``failure_surface`` number by surface name ("elevator": 0, "aileron": 1, "rudder": 2)."""
 
 
 class FailureMode(IntEnum):
-    """Failure modes, numbered as the FMU parameter ``failure_mode``."""
+    """Failure modes, numbered as the FMU parameter ``failure_mode``. The member names are
+    the scenario names (``FAILURE_MODE_NAMES``); the long names are aliases."""
 
     NONE = 0
     HARDOVER = 1
-    LOCK_IN_PLACE = 2
-    LOSS_OF_EFFECTIVENESS = 3
+    LOCK = 2
+    LOSS = 3
     FLOATING = 4
     RUNAWAY = 5
+    LOCK_IN_PLACE = 2
+    LOSS_OF_EFFECTIVENESS = 3
+
+
+FAILURE_MODE_NAMES: dict[str, int] = {mode.name.lower(): int(mode) for mode in FailureMode}
+"""``failure_mode`` number by name: none, hardover, lock, loss, floating, runaway."""
+
+_SURFACE_LIST = ", ".join(f"{i} {name}" for name, i in SURFACE_NAMES.items())
 
 
 def _finite(name: str, value: float) -> None:
@@ -86,12 +105,29 @@ def _clip(value: float, lower: float, upper: float) -> float:
     return lower if value < lower else upper if value > upper else value
 
 
+SERVO_PARAMETERS: dict[str, tuple[str, str, str]] = {
+    "initial": ("{s}0", "rad", "initial {surface} position (default: trim at the data file's default condition)"),
+    "bandwidth": ("bandwidth_{s}", "rad/s", "{surface} servo bandwidth"),
+    "lower": ("{s}_min", "rad", "{surface} lower position limit"),
+    "upper": ("{s}_max", "rad", "{surface} upper position limit"),
+    "rate_limit": ("rate_limit_{s}", "rad/s", "{surface} rate limit (0: none)"),
+}
+"""The FMU parameters of each servo: :class:`ServoConfig` field (``initial``: the initial
+position) -> (FMI name, unit, description), ``{s}`` the surface symbol, ``{surface}`` its
+name; declared per surface in ``SURFACES`` order."""
+
+
+def servo_parameter(field_name: str, surface: str) -> str:
+    """FMI name of servo field ``field_name`` (a key of ``SERVO_PARAMETERS``) of ``surface``."""
+    return SERVO_PARAMETERS[field_name][0].format(s=surface)
+
+
 @dataclass(frozen=True)
 class ServoConfig:
     """One first-order servo: bandwidth ``w`` [rad/s], position limits [rad], rate limit
     [rad/s] (0: none). ``name`` is the surface ('de', 'da', 'dr') used in error messages,
-    which name the FMU parameters ``bandwidth_<name>``, ``<name>_min``, ``<name>_max`` and
-    ``rate_limit_<name>``."""
+    which name the FMU parameters (``SERVO_PARAMETERS``: ``bandwidth_<name>``,
+    ``<name>_min``, ``<name>_max`` and ``rate_limit_<name>``)."""
 
     name: str
     bandwidth: float
@@ -101,48 +137,68 @@ class ServoConfig:
 
     def __post_init__(self) -> None:
         n = self.name
-        _finite(f"bandwidth_{n}", self.bandwidth)
-        _finite(f"{n}_min", self.lower)
-        _finite(f"{n}_max", self.upper)
-        _finite(f"rate_limit_{n}", self.rate_limit)
+        w, lo, hi, r = (servo_parameter(k, n) for k in ("bandwidth", "lower", "upper", "rate_limit"))
+        for fmi_name, value in ((w, self.bandwidth), (lo, self.lower), (hi, self.upper), (r, self.rate_limit)):
+            _finite(fmi_name, value)
         if not self.bandwidth > 0.0:
-            raise ValueError(f"bandwidth_{n} = {self.bandwidth} rad/s: must be positive")
+            raise ValueError(f"{w} = {self.bandwidth} rad/s: must be positive")
         if self.lower > self.upper:
-            raise ValueError(f"{n}_min = {self.lower} rad is above {n}_max = {self.upper} rad")
+            raise ValueError(f"{lo} = {self.lower} rad is above {hi} = {self.upper} rad")
         if self.rate_limit < 0.0:
-            raise ValueError(f"rate_limit_{n} = {self.rate_limit} rad/s: must be >= 0 (0: no rate limit)")
+            raise ValueError(f"{r} = {self.rate_limit} rad/s: must be >= 0 (0: no rate limit)")
+
+
+def servo_parameters(servos: Sequence[ServoConfig], initial: Sequence[float]) -> dict[str, Param]:
+    """The FMU parameter table of the servos (``SERVO_PARAMETERS`` per surface), with the
+    fields of ``servos`` and the ``initial`` positions [rad] as start values."""
+    table = {}
+    for cfg, x0 in zip(servos, initial, strict=True):
+        for key, (name, unit, text) in SERVO_PARAMETERS.items():
+            value = x0 if key == "initial" else getattr(cfg, key)
+            table[name.format(s=cfg.name)] = Param("Real", value, unit,
+                                                   text.format(surface=SURFACE_WORDS[cfg.name]))
+    return table
+
+
+def servos_from(values: Mapping[str, Any]) -> tuple[list[ServoConfig], list[float]]:
+    """The servos (``SURFACES`` order) and initial positions [rad] from ``values`` keyed by
+    the FMU parameter names (e.g. an FMU's ``__dict__``); ValueError names a bad one."""
+    servos = [ServoConfig(s, *(values[servo_parameter(k, s)] for k in ("bandwidth", "lower", "upper", "rate_limit")))
+              for s in SURFACES]
+    return servos, [values[servo_parameter("initial", s)] for s in SURFACES]
 
 
 @dataclass(frozen=True)
 class FailureConfig:
-    """The configured failure (field names = FMU parameter names; see the module docstring).
+    """The configured failure (see the module docstring). Each field is an FMU parameter of
+    the same name (``parameters.parameters_of(FailureConfig)``), with its unit and text."""
 
-    failure_mode: :class:`FailureMode` number 0-5; failure_surface: 0 elevator, 1 aileron,
-    2 rudder; failure_offset [rad] and failure_share [-] of the hardover; failure_factor [-]
-    of the loss of effectiveness; failure_time [s] (negative: never); lock_at_angle and
-    lock_angle [rad] of the lock-in-place; runaway_rate [rad/s] (sign = direction);
-    float_gain [-] and float_share [-] of the floating surface (commanded deflection per rad
-    of alpha; share of the healthy part, 0: the whole surface floats).
-    """
-
-    failure_mode: int = FailureMode.NONE
-    failure_surface: int = 0
-    failure_offset: float = 0.28
-    failure_share: float = 0.5
-    failure_factor: float = 0.5
-    failure_time: float = -1.0
-    lock_at_angle: bool = False
-    lock_angle: float = 0.0
-    runaway_rate: float = 0.1
-    float_gain: float = -1.0
-    float_share: float = 0.0
+    failure_mode: int = param(FailureMode.NONE, None,
+                              "0 none, 1 hardover of one split surface, 2 lock-in-place, "
+                              "3 loss of effectiveness, 4 floating, 5 runaway")
+    failure_surface: int = param(0, None, f"failed surface: {_SURFACE_LIST}")
+    failure_offset: float = param(0.28, "rad",
+                                  "hardover: deflection of the stuck half (applied = share*u + offset, clipped)")
+    failure_share: float = param(0.5, "1", "hardover: share of the healthy half in the total deflection")
+    failure_factor: float = param(0.5, "1", "loss of effectiveness: applied = factor*u, factor in [0, 1]")
+    failure_time: float = param(-1.0, "s",
+                                "failure start: first communication point at or after it (negative: never)")
+    lock_at_angle: bool = param(False, None,
+                                "lock-in-place: lock at lock_angle (false: freeze where the surface is)")
+    lock_angle: float = param(0.0, "rad", "lock-in-place: lock angle when lock_at_angle is true")
+    runaway_rate: float = param(0.1, "rad/s", "runaway: rate towards a limit (sign = direction)")
+    float_gain: float = param(-1.0, "1",
+                              "floating: the surface is commanded with float_gain*alpha (-1: trailing edge "
+                              "weathervanes into the flow)")
+    float_share: float = param(0.0, "1",
+                               "floating: share of the healthy part (0: whole surface floats, 0.5: one of "
+                               "two halves)")
 
     def __post_init__(self) -> None:
         if self.failure_mode not in tuple(FailureMode):
             raise ValueError(f"failure_mode = {self.failure_mode}: unknown failure mode (0-5)")
-        if self.failure_surface not in (0, 1, 2):
-            raise ValueError(f"failure_surface = {self.failure_surface}: unknown surface "
-                             "(0 elevator, 1 aileron, 2 rudder)")
+        if self.failure_surface not in SURFACE_NAMES.values():
+            raise ValueError(f"failure_surface = {self.failure_surface}: unknown surface ({_SURFACE_LIST})")
         for name in ("failure_offset", "failure_share", "failure_factor", "lock_angle",
                      "runaway_rate", "float_gain", "float_share"):
             _finite(name, getattr(self, name))
@@ -229,10 +285,10 @@ class ActuatorModel:
             raise ValueError("ActuatorModel needs three servos and three initial positions (de, da, dr)")
         self._servos = [Servo(cfg) for cfg in self.servos]
         for cfg, x0 in zip(self.servos, self.initial, strict=True):
-            n = cfg.name
-            _finite(f"{n}0", x0)
+            x0_name, lo, hi = (servo_parameter(k, cfg.name) for k in ("initial", "lower", "upper"))
+            _finite(x0_name, x0)
             if not cfg.lower <= x0 <= cfg.upper:
-                raise ValueError(f"{n}0 = {x0} rad: outside [{n}_min, {n}_max] = "
+                raise ValueError(f"{x0_name} = {x0} rad: outside [{lo}, {hi}] = "
                                  f"[{cfg.lower}, {cfg.upper}] rad")
         f = self.failure
         self._mode = FailureMode(f.failure_mode)

@@ -10,7 +10,7 @@ from ..common.contract import AIRFRAME_INPUTS, AIRFRAME_OUTPUTS, SIGNALS
 from ..common.fmi import ComponentSlave, ParameterError
 from .model import OUTPUT_NAMES, AirframeModel
 from .sensors import MEASURED, NOISY_SIGNALS, SensorNoise
-from .trim import TrimError, trim
+from .trim import TrimError, default_trim, trim
 
 _STATES = ("u", "v", "w", "p", "q", "r", "phi", "theta", "psi", "x_n", "y_e")
 _TRUTH_NAMES = OUTPUT_NAMES + _STATES + ("h",)
@@ -28,7 +28,7 @@ class Airframe(ComponentSlave):
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
         ac = citation()
-        default = trim(AirframeModel(ac), ac.trim_altitude, ac.trim_airspeed)
+        default = default_trim()
         self.real("h0", ac.trim_altitude, "parameter", "m", "initial altitude")
         self.real("V0", ac.trim_airspeed, "parameter", "m/s", "initial true airspeed")
         self.real("psi0", ac.trim_heading, "parameter", "rad", "initial heading")

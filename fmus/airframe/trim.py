@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
 from scipy.optimize import fsolve
 
+from ..common.aircraft import citation
 from .model import AirframeModel, state_from_trim
 
 
@@ -63,3 +65,11 @@ def trim(model: AirframeModel, altitude: float, airspeed: float) -> Trim:
     if thrust < 0.0:
         raise TrimError(f"trim at {altitude:g} m / {airspeed:g} m/s needs negative thrust {thrust:.0f} N")
     return Trim(altitude, airspeed, alpha, de, thrust)
+
+
+@functools.lru_cache(maxsize=1)
+def default_trim() -> Trim:
+    """The level trim of the data file's aircraft at its default altitude and airspeed
+    (``trim_altitude``, ``trim_airspeed``), solved once per process (``Trim`` is frozen)."""
+    ac = citation()
+    return trim(AirframeModel(ac), ac.trim_altitude, ac.trim_airspeed)

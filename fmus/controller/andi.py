@@ -33,21 +33,29 @@ the prior's: a near-zero estimate cannot command full deflection. A non-finite r
 holds the previous commands.
 
 Engagement: before engaging, the law flies the classical PI law (``pi.PILaw``'s
-equations); it engages at ``engage_time`` (if >= 0) or, with ``on_convergence``, once the
-primary derivatives have stayed right-signed and within ``tol`` (relative) of their values
-for ``window`` seconds. Engaging resets the integrators.
+equations); it engages at ``andi_engage_time`` (if >= 0) or, with ``engage_on_convergence``,
+once the primary derivatives have stayed right-signed and within ``convergence_tol``
+(relative) of their values for ``convergence_window`` seconds. Engaging resets the
+integrators.
+
+FMU parameters (declared once, by the dataclasses below and ``parameters.parameters_of``):
+``RateLoopGains`` with ``ANDI_DEFAULT_GAINS`` as start values, ``PIGains`` with the prefix
+``pi_`` (``PI_FALLBACK``), ``EngageConfig`` (field names = FMU names) and ``GuardConfig``
+(prefix ``guard_``).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
 from ..common.aircraft import Aircraft
 from ..common.atmosphere import density
-from .common import V_MIN, CommonConfig, RateLaw, check_gain
+from ..common.parameters import param
+from .common import V_MIN, CommonConfig, RateLaw
 from .pi import PIGains, pi_surfaces
-from .rotational import virtual_control
+from .rotational import RateLoopGains, virtual_control
 
 GUARDED = ("Cl_da", "Cm_de", "Cn_dr", "Cl_dr", "Cn_da")
 """Control derivatives the inversion divides by (primary first, then cross terms)."""
@@ -58,74 +66,69 @@ MOMENT_ESTIMATES = ("Cl_0", "Cl_b", "Cl_p", "Cl_r", "Cl_da", "Cl_dr",
 """The estimates ANDI reads (channels L, M, N of the identifier)."""
 
 
-@dataclass
-class NDIGains:
-    """Gains of the linear loops on the single integrators wdot = v.
+ANDI_DEFAULT_GAINS = RateLoopGains(kp_p=10.0, ki_p=4.0, kp_q=8.0, ki_q=4.0, kp_r=8.0, ki_r=2.0)
+"""ANDI's rate-loop gains (the start values of its FMU parameters kp_p ... ki_r)."""
 
-    kp_*: proportional [1/s] (rad/s2 of v per rad/s of rate error); ki_*: integral [1/s2].
-    feedforward: add the command filter's derivative to v (model following).
-    """
+PI_FALLBACK = ("pi_", "before engagement (PI law): ")
+"""FMI name prefix and description prefix of the PI fallback's gains (``PIGains``)."""
 
-    kp_p: float = 10.0
-    ki_p: float = 4.0
-    kp_q: float = 8.0
-    ki_q: float = 4.0
-    kp_r: float = 8.0
-    ki_r: float = 2.0
-    feedforward: bool = True
-
-    def check(self, integer_range: tuple[int, int] | None = None) -> None:
-        """Raise ValueError naming the first invalid gain (all must be > 0, and inside
-        ``integer_range`` if given)."""
-        for name in ("kp_p", "ki_p", "kp_q", "ki_q", "kp_r", "ki_r"):
-            check_gain(name, getattr(self, name), sign=1, integer_range=integer_range)
+GUARD_PREFIX = "guard_"
+"""FMI name prefix of the ``GuardConfig`` fields (guard_floor, ...)."""
 
 
 @dataclass
 class GuardConfig:
     """Inversion guard: primary derivatives clamped to [floor, ceiling] x |prior| with the
-    prior's sign; cross terms limited to cross_ratio of the diagonal product."""
+    prior's sign; cross terms limited to cross_ratio of the diagonal product. Each field is
+    the FMU parameter ``GUARD_PREFIX + name``."""
 
-    floor: float = 0.25
-    ceiling: float = 4.0
-    cross_ratio: float = 0.5
+    floor: float = param(0.25, "1", "inversion guard: smallest accepted |control derivative| as a "
+                                    "fraction of the prior")
+    ceiling: float = param(4.0, "1", "inversion guard: largest accepted |control derivative| as a "
+                                     "multiple of the prior")
+    cross_ratio: float = param(0.5, "1", "inversion guard: largest |Cl_dr Cn_da| as a fraction of "
+                                         "|Cl_da Cn_dr|")
 
     def check(self) -> None:
-        """Raise ValueError naming the first invalid field."""
+        """Raise ValueError naming the first invalid field (by its FMU name)."""
+        g = GUARD_PREFIX
         if not (math.isfinite(self.floor) and 0.0 < self.floor <= 1.0):
-            raise ValueError(f"guard_floor = {self.floor!r}: must lie in (0, 1]")
+            raise ValueError(f"{g}floor = {self.floor!r}: must lie in (0, 1]")
         if not (math.isfinite(self.ceiling) and self.ceiling >= 1.0):
-            raise ValueError(f"guard_ceiling = {self.ceiling!r}: must be finite and >= 1")
+            raise ValueError(f"{g}ceiling = {self.ceiling!r}: must be finite and >= 1")
         if not (math.isfinite(self.cross_ratio) and 0.0 <= self.cross_ratio < 1.0):
-            raise ValueError(f"guard_cross_ratio = {self.cross_ratio!r}: must lie in [0, 1)")
+            raise ValueError(f"{g}cross_ratio = {self.cross_ratio!r}: must lie in [0, 1)")
 
 
 @dataclass
 class EngageConfig:
-    """When ANDI takes over from the PI law.
+    """When ANDI takes over from the PI law; each field is the FMU parameter of the same name.
 
-    engage_time: time [s] at which ANDI engages (negative: not by time).
-    on_convergence: also engage once Cl_da, Cm_de, Cn_dr have stayed right-signed, at least
-        the guard's floor in magnitude and within ``tol`` (relative) of their values at the
-        start of a ``window`` seconds long interval.
+    andi_engage_time: time [s] at which ANDI engages (negative: not by time).
+    engage_on_convergence: also engage once Cl_da, Cm_de, Cn_dr have stayed right-signed, at
+        least the guard's floor in magnitude and within ``convergence_tol`` (relative) of
+        their values at the start of a ``convergence_window`` seconds long interval.
     """
 
-    engage_time: float = 10.0
-    on_convergence: bool = False
-    window: float = 2.0
-    tol: float = 0.05
+    andi_engage_time: float = param(10.0, "s", "time at which ANDI takes over from the PI law "
+                                               "(negative: only on convergence)")
+    engage_on_convergence: bool = param(False, None, "also engage once Cl_da, Cm_de, Cn_dr have converged")
+    convergence_window: float = param(2.0, "s", "convergence: time the primary control derivatives must "
+                                                "stay within the tolerance")
+    convergence_tol: float = param(0.05, "1", "convergence: relative tolerance on the primary control "
+                                              "derivatives")
 
     def check(self) -> None:
         """Raise ValueError naming the first invalid field."""
-        if not math.isfinite(self.engage_time):
-            raise ValueError(f"andi_engage_time = {self.engage_time!r}: must be finite")
-        if not self.on_convergence and self.engage_time < 0.0:
-            raise ValueError(f"andi_engage_time = {self.engage_time!r}: negative (never) needs "
-                             "engage_on_convergence")
-        if not (math.isfinite(self.window) and self.window > 0.0):
-            raise ValueError(f"convergence_window = {self.window!r}: must be > 0 s")
-        if not (math.isfinite(self.tol) and self.tol > 0.0):
-            raise ValueError(f"convergence_tol = {self.tol!r}: must be > 0")
+        t = self.andi_engage_time
+        if not math.isfinite(t):
+            raise ValueError(f"andi_engage_time = {t!r}: must be finite")
+        if not self.engage_on_convergence and t < 0.0:
+            raise ValueError(f"andi_engage_time = {t!r}: negative (never) needs engage_on_convergence")
+        if not (math.isfinite(self.convergence_window) and self.convergence_window > 0.0):
+            raise ValueError(f"convergence_window = {self.convergence_window!r}: must be > 0 s")
+        if not (math.isfinite(self.convergence_tol) and self.convergence_tol > 0.0):
+            raise ValueError(f"convergence_tol = {self.convergence_tol!r}: must be > 0")
 
 
 class EffectivenessGuard:
@@ -181,14 +184,14 @@ class ANDILaw(RateLaw):
 
     name = "ANDI"
 
-    def __init__(self, gains: NDIGains | None = None, pi_gains: PIGains | None = None,
+    def __init__(self, gains: RateLoopGains | None = None, pi_gains: PIGains | None = None,
                  guard: GuardConfig | None = None, engage: EngageConfig | None = None,
                  config: CommonConfig | None = None, aircraft: Aircraft | None = None) -> None:
         super().__init__(config, aircraft)
-        self.gains = gains or NDIGains()
+        self.gains = gains or dataclasses.replace(ANDI_DEFAULT_GAINS)
         self.gains.check()
         self.pi_gains = pi_gains or PIGains()
-        self.pi_gains.check("pi_")
+        self.pi_gains.check(PI_FALLBACK[0])
         self.engage_config = engage or EngageConfig()
         self.engage_config.check()
         ac = self.aircraft
@@ -222,18 +225,18 @@ class ANDILaw(RateLaw):
         ok = all(x * priors[k] > 0.0 and abs(x) >= self.guard.config.floor * abs(priors[k])
                  for x, k in zip(now, GUARDED[:3]))
         ref = self._conv_ref
-        if not ok or ref is None or any(abs(x - r0) > cfg.tol * abs(r0) for x, r0 in zip(now, ref)):
+        if not ok or ref is None or any(abs(x - r0) > cfg.convergence_tol * abs(r0) for x, r0 in zip(now, ref)):
             self._conv_ref = list(now) if ok else None
             self._conv_since = t
             return False
-        return t - self._conv_since >= cfg.window - 1e-9
+        return t - self._conv_since >= cfg.convergence_window - 1e-9
 
     def _surfaces(self, s, t: float, h: float, e_p: float, e_q: float,
                   e_r: float) -> tuple[float, float, float]:
         if not self.engaged:
             eng = self.engage_config
-            conv = eng.on_convergence and self._converged(s, t)
-            if conv or (eng.engage_time >= 0.0 and t >= eng.engage_time - 1e-9):
+            conv = eng.engage_on_convergence and self._converged(s, t)
+            if conv or (eng.andi_engage_time >= 0.0 and t >= eng.andi_engage_time - 1e-9):
                 self.engage(t)
             else:
                 return pi_surfaces(self.pi_gains, s.de_trim, e_p, e_q, e_r, self.i_p, self.i_q, self.i_r)

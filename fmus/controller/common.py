@@ -26,6 +26,7 @@ from dataclasses import dataclass
 from ..common.aircraft import Aircraft, citation
 from ..common.atmosphere import G0
 from ..common.contract import CONTROLLER_INPUTS
+from ..common.parameters import param
 
 V_MIN = 20.0
 """Airspeed [m/s] below which the laws treat V as V_MIN (divisions by V, q-bar)."""
@@ -54,25 +55,17 @@ class ControllerInputs:
 
 @dataclass
 class CommonConfig:
-    """What every law shares.
+    """What every law shares; each field is the FMU parameter of the same name (declared by
+    every controller FMU: ``parameters_of(CommonConfig)``)."""
 
-    tau_cmd: time constant [s] of the first-order filters between the pilot's rate commands
-        (p_ref, q_ref) and the loops; 0 passes the commands unfiltered.
-    tau_beta: time constant [s] of the first-order filter on beta_ref.
-    k_beta: proportional gain [1/s] of the sideslip outer loop (yaw-rate command per rad of
-        sideslip error).
-    ki_beta: integral gain [1/s2] of the sideslip outer loop.
-    beta_feedforward: subtract the filtered sideslip command's rate from the yaw-rate
-        command (beta dot ~ -r: model following in sideslip).
-    turn_coordination: add r_coord = g sin(phi) cos(theta) / V to the yaw-rate command.
-    """
-
-    tau_cmd: float = 0.5
-    tau_beta: float = 0.3
-    k_beta: float = 3.0
-    ki_beta: float = 1.0
-    beta_feedforward: bool = True
-    turn_coordination: bool = True
+    tau_cmd: float = param(0.5, "s", "time constant of the first-order filters on p_ref and q_ref (0: none)")
+    tau_beta: float = param(0.3, "s", "time constant of the first-order filter on beta_ref (0: none)")
+    k_beta: float = param(3.0, "1/s", "sideslip outer loop: yaw-rate command per rad of sideslip error")
+    ki_beta: float = param(1.0, "1/s2", "sideslip outer loop: integral gain")
+    beta_feedforward: bool = param(True, None, "subtract the filtered sideslip command's rate from the "
+                                               "yaw-rate command")
+    turn_coordination: bool = param(True, None, "add the turn-coordination yaw rate g sin(phi) cos(theta) / V "
+                                                "to the yaw-rate command")
 
     def check(self) -> None:
         """Raise ValueError naming the first invalid field and its value."""

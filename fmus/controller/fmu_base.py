@@ -21,6 +21,7 @@ from typing import Any
 from ..common.aircraft import citation
 from ..common.contract import CONTROLLER_OUTPUTS
 from ..common.fmi import ComponentSlave, ParameterError
+from ..common.parameters import Param, config_from, parameters_of
 from .common import CommonConfig, RateLaw
 
 COMMON_INPUTS = ("p_ref", "q_ref", "beta_ref", "p", "q", "r", "V", "beta", "phi", "theta",
@@ -31,45 +32,38 @@ COMMON_INPUTS = ("p_ref", "q_ref", "beta_ref", "p", "q", "r", "V", "beta", "phi"
 def default_trim_elevator() -> float:
     """Elevator [rad] of the level trim at the data file's default altitude and airspeed.
 
-    Uses the airframe's trim when the airframe package is bundled next to this one (as in
-    the source tree); inside an FMU that bundles only the controller, 0.0 (the master feeds
-    de_trim from the airframe before the first step anyway).
+    Uses the airframe's cached ``default_trim`` when the airframe package is bundled next to
+    this one (as in the source tree); inside an FMU that bundles only the controller, 0.0
+    (the master feeds de_trim from the airframe before the first step anyway).
     """
     try:
-        from ..airframe.model import AirframeModel
-        from ..airframe.trim import trim
+        from ..airframe.trim import default_trim
     except ImportError:
         return 0.0
-    ac = citation()
-    return trim(AirframeModel(ac), ac.trim_altitude, ac.trim_airspeed).de
+    return default_trim().de
 
 
 class ControllerSlave(ComponentSlave):
     """Shared declarations and life cycle of the controller FMUs.
 
-    Subclasses set ``INPUTS`` (extra contract inputs beyond ``COMMON_INPUTS``), declare
-    their own parameters in ``declare_parameters`` and build their law in ``make_law``.
+    Subclasses set ``INPUTS`` (extra contract inputs beyond ``COMMON_INPUTS``), return their
+    own parameters as one table in ``law_parameters`` (``parameters_of`` of their config
+    dataclasses) and build their law from them in ``make_law`` (``config_from``).
     """
 
     INPUTS: tuple[str, ...] = ()
     author = "ftfc"
 
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        if "declare_parameters" in cls.__dict__:
+            raise TypeError(f"{cls.__name__}: return the law's parameter table from law_parameters() "
+                            "instead of overriding declare_parameters")
+
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
-        cfg = CommonConfig()
-        self.real("tau_cmd", cfg.tau_cmd, "parameter", "s",
-                  "time constant of the first-order filters on p_ref and q_ref (0: none)")
-        self.real("tau_beta", cfg.tau_beta, "parameter", "s",
-                  "time constant of the first-order filter on beta_ref (0: none)")
-        self.real("k_beta", cfg.k_beta, "parameter", "1/s",
-                  "sideslip outer loop: yaw-rate command per rad of sideslip error")
-        self.real("ki_beta", cfg.ki_beta, "parameter", "1/s2",
-                  "sideslip outer loop: integral gain")
-        self.boolean("beta_feedforward", cfg.beta_feedforward, "parameter",
-                     "subtract the filtered sideslip command's rate from the yaw-rate command")
-        self.boolean("turn_coordination", cfg.turn_coordination, "parameter",
-                     "add the turn-coordination yaw rate g sin(phi) cos(theta) / V to the yaw-rate command")
-        self.declare_parameters()
+        self.declare_parameters(parameters_of(CommonConfig))
+        self.declare_parameters(self.law_parameters())
         de0 = default_trim_elevator()
         for name in COMMON_INPUTS + self.INPUTS:
             start: float | bool = citation().trim_airspeed if name == "V" else 0.0
@@ -91,14 +85,16 @@ class ControllerSlave(ComponentSlave):
         self._law: RateLaw | None = None
 
     # ---------------------------------------------------------------- for subclasses
-    def declare_parameters(self) -> None:
-        """Declare the law's own parameters (override)."""
+    def law_parameters(self) -> dict[str, Param]:
+        """The law's own FMU parameters, e.g. ``parameters_of(SomeGains)`` (override)."""
+        return {}
 
     def declare_outputs(self) -> None:
         """Declare extra outputs (override)."""
 
     def make_law(self, config: CommonConfig) -> RateLaw:  # pragma: no cover - abstract
-        """The control law from the parameters (raise ValueError for a bad value)."""
+        """The control law from the parameters, e.g. ``config_from(SomeGains, self.__dict__)``
+        (raise ValueError for a bad value)."""
         raise NotImplementedError
 
     def publish(self, law: RateLaw) -> None:
@@ -106,9 +102,7 @@ class ControllerSlave(ComponentSlave):
 
     # ---------------------------------------------------------------- life cycle
     def initialize(self) -> None:
-        config = CommonConfig(tau_cmd=self.tau_cmd, tau_beta=self.tau_beta, k_beta=self.k_beta,
-                              ki_beta=self.ki_beta, beta_feedforward=self.beta_feedforward,
-                              turn_coordination=self.turn_coordination)
+        config = config_from(CommonConfig, self.__dict__)
         try:
             self._law = self.make_law(config)
         except ValueError as exc:

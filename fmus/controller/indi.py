@@ -29,13 +29,16 @@ amplifies noise by sqrt(2)/h) at the price of more delay.
 
 from __future__ import annotations
 
+import dataclasses
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from typing import Any
 
 from ..common.aircraft import Aircraft, citation
 from ..common.atmosphere import density
+from ..common.parameters import param
 from .common import V_MIN, CommonConfig, RateLaw, check_gain
-from .rotational import virtual_control
+from .rotational import RateLoopGains, virtual_control
 
 DERIVATIVES = ("Cl_da", "Cl_dr", "Cm_de", "Cn_da", "Cn_dr")
 """The fixed control derivatives of INDI (names of the identifier's estimates)."""
@@ -45,9 +48,21 @@ def _prior(name: str) -> float:
     return citation().aero[name]
 
 
+INDI_DEFAULT_GAINS = RateLoopGains(kp_p=12.0, ki_p=0.0, kp_q=8.0, ki_q=0.0, kp_r=8.0, ki_r=0.0)
+"""INDI's rate-loop gains (start values of its FMU parameters kp_p ... ki_r): the incremental
+form already removes steady rate errors, so no integral; ``INDILaw`` accepts ki_* >= 0."""
+
+
+def _prior_parameter(name: str) -> Any:
+    """A field of prior ``name``: its default read from the data file when an instance is made."""
+    return param(default_factory=lambda: _prior(name), unit="1",
+                 text=f"fixed control derivative {name} (prior; per rad)")
+
+
 @dataclass
 class INDIConfig:
-    """Fixed control derivatives [1/rad], filter and synchronization of INDI.
+    """Fixed control derivatives [1/rad], filter and synchronization of INDI; each field is
+    the FMU parameter of the same name.
 
     Cl_da ... Cn_dr: priors (default: the data file's values). Cl_da, Cm_de, Cn_dr must be
     < 0 (sign conventions); the lateral determinant must be well away from zero.
@@ -57,14 +72,16 @@ class INDIConfig:
         rate differences (integer 0-5; 1 synchronizes them under delayed coupling).
     """
 
-    Cl_da: float = field(default_factory=lambda: _prior("Cl_da"))
-    Cl_dr: float = field(default_factory=lambda: _prior("Cl_dr"))
-    Cm_de: float = field(default_factory=lambda: _prior("Cm_de"))
-    Cn_da: float = field(default_factory=lambda: _prior("Cn_da"))
-    Cn_dr: float = field(default_factory=lambda: _prior("Cn_dr"))
-    filter_wn: float = 50.0
-    filter_zeta: float = 0.7
-    u0_delay: int = 1
+    Cl_da: float = _prior_parameter("Cl_da")
+    Cl_dr: float = _prior_parameter("Cl_dr")
+    Cm_de: float = _prior_parameter("Cm_de")
+    Cn_da: float = _prior_parameter("Cn_da")
+    Cn_dr: float = _prior_parameter("Cn_dr")
+    filter_wn: float = param(50.0, "rad/s", "natural frequency of the second-order low-pass on the p, q, r "
+                                            "differences and on the measured positions")
+    filter_zeta: float = param(0.7, "1", "damping ratio of that filter")
+    u0_delay: int = param(1, None, "delay of the measured positions against the rate differences "
+                                   "[communication steps]")
 
     def check(self) -> None:
         """Raise ValueError naming the first invalid field and its value."""
@@ -82,30 +99,6 @@ class INDIConfig:
             raise ValueError(f"filter_zeta = {self.filter_zeta!r}: must be > 0")
         if not (self.u0_delay == int(self.u0_delay) and 0 <= self.u0_delay <= 5):
             raise ValueError(f"u0_delay = {self.u0_delay!r}: must be an integer in [0, 5] steps")
-
-
-@dataclass
-class INDIGains:
-    """Gains of the rate loops on wdot = v: kp_* [1/s], ki_* [1/s2] (>= 0; INDI's
-    incremental form already removes steady rate errors, so the default has no integral)."""
-
-    kp_p: float = 12.0
-    ki_p: float = 0.0
-    kp_q: float = 8.0
-    ki_q: float = 0.0
-    kp_r: float = 8.0
-    ki_r: float = 0.0
-    feedforward: bool = True
-
-    def check(self) -> None:
-        """Raise ValueError naming the first invalid gain."""
-        for name in ("kp_p", "kp_q", "kp_r"):
-            check_gain(name, getattr(self, name), sign=1)
-        for name in ("ki_p", "ki_q", "ki_r"):
-            value = getattr(self, name)
-            check_gain(name, value)
-            if value < 0.0:
-                raise ValueError(f"{name} = {value!r}: must be >= 0")
 
 
 def expm2(a: list[list[float]]) -> list[list[float]]:
@@ -143,11 +136,11 @@ class INDILaw(RateLaw):
 
     name = "INDI"
 
-    def __init__(self, gains: INDIGains | None = None, indi: INDIConfig | None = None,
+    def __init__(self, gains: RateLoopGains | None = None, indi: INDIConfig | None = None,
                  config: CommonConfig | None = None, aircraft: Aircraft | None = None) -> None:
         super().__init__(config, aircraft)
-        self.gains = gains or INDIGains()
-        self.gains.check()
+        self.gains = gains or dataclasses.replace(INDI_DEFAULT_GAINS)
+        self.gains.check(integral_may_be_zero=True)
         self.indi = indi or INDIConfig()
         self.indi.check()
         self._coef: tuple[float, ...] = ()

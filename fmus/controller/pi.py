@@ -14,19 +14,22 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..common.aircraft import Aircraft
+from ..common.parameters import param
 from .common import CommonConfig, RateLaw, check_gain
 
 
 @dataclass
 class PIGains:
-    """Proportional [rad per rad/s] and integral [rad per rad] gains per surface."""
+    """Proportional [rad per rad/s] and integral [rad per rad] gains per surface; each field
+    is the FMU parameter of the same name (ANDI's PI fallback declares them again with the
+    prefix ``pi_``)."""
 
-    kp_da: float = -1.0
-    ki_da: float = -0.5
-    kp_de: float = -2.0
-    ki_de: float = -0.1
-    kp_dr: float = -2.0
-    ki_dr: float = -0.1
+    kp_da: float = param(-1.0, "s", "aileron proportional gain on the roll-rate error (rad per rad/s; < 0)")
+    ki_da: float = param(-0.5, "1", "aileron integral gain on the integrated roll-rate error (<= 0)")
+    kp_de: float = param(-2.0, "s", "elevator proportional gain on the pitch-rate error (rad per rad/s; < 0)")
+    ki_de: float = param(-0.1, "1", "elevator integral gain on the integrated pitch-rate error (<= 0)")
+    kp_dr: float = param(-2.0, "s", "rudder proportional gain on the yaw-rate error (rad per rad/s; < 0)")
+    ki_dr: float = param(-0.1, "1", "rudder integral gain on the integrated yaw-rate error (<= 0)")
 
     def check(self, prefix: str = "") -> None:
         """Raise ValueError naming the first invalid gain. Proportional gains must be < 0
