@@ -34,6 +34,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
+from ftfc_fmus.actuators.effects import expected_derivatives
+from ftfc_fmus.actuators.model import SURFACE_NAMES, FailureConfig, FailureMode
 from ftfc_fmus.airframe.model import AirframeModel
 from ftfc_fmus.airframe.trim import trim
 from ftfc_fmus.common.aircraft import citation
@@ -57,11 +59,13 @@ def truth_estimates() -> dict[str, float]:
 
 
 def hardover_estimates(offset: float = 0.28, share: float = 0.5) -> dict[str, float]:
-    """Seed 000's prediction of the identified parameters after the aileron hardover."""
+    """Seed 000's prediction of the identified parameters after the aileron hardover
+    (``actuators.effects.expected_derivatives``: Cl, Cn, CY _da scaled by the share, _0
+    plus C_da * offset)."""
+    failure = FailureConfig(failure_mode=FailureMode.HARDOVER, failure_surface=SURFACE_NAMES["aileron"],
+                            failure_offset=offset, failure_share=share)
     est = truth_estimates()
-    for ch in ("CY", "Cl", "Cn"):
-        est[f"{ch}_0"] = est[f"{ch}_0"] + offset * est[f"{ch}_da"]
-        est[f"{ch}_da"] = share * est[f"{ch}_da"]
+    est.update(expected_derivatives(citation().aero, failure))
     return est
 
 

@@ -84,3 +84,15 @@ def test_cli_validate_an_ssp_checks_its_fmus_and_the_system(fmu_dir, tmp_path):
     assert res.returncode == 1 and all(line.endswith(": OK") for line in lines[:-1])
     assert lines[-1].startswith(f"{bad}: system: FAIL: 1 problem(s): instance airframe: initialization failed")
     assert "below stall" in lines[-1]
+
+
+def test_every_variable_of_every_fmu_has_a_description_and_every_real_a_unit(fmu_dir):
+    from fmpy import read_model_description
+
+    for spec in FMUS:
+        md = read_model_description(str(fmu_dir / f"{spec.identifier}.fmu"))
+        units = {u.name for u in md.unitDefinitions}
+        for v in md.modelVariables:
+            assert v.description, f"{spec.identifier}.{v.name}: no description"
+            if v.type == "Real":
+                assert v.unit in units, f"{spec.identifier}.{v.name}: unit {v.unit!r} not defined"
