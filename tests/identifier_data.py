@@ -27,7 +27,7 @@ from functools import cache
 import numpy as np
 from ftfc_fmus.airframe.model import AirframeModel
 from ftfc_fmus.airframe.sensors import SensorNoise
-from ftfc_fmus.airframe.trim import trim
+from ftfc_fmus.airframe.trim import default_trim
 from ftfc_fmus.common.aircraft import citation
 from ftfc_fmus.common.contract import IDENTIFIER_INPUTS
 
@@ -92,7 +92,7 @@ def fly(duration: float, manoeuvres: Sequence[Manoeuvre] = (), feedback: bool = 
     applied deflections (``de``, ``da``, ``dr``), true states and the truth coefficients."""
     ac = citation()
     model = AirframeModel(ac)
-    tr = trim(model, ac.trim_altitude, ac.trim_airspeed)
+    tr = default_trim()
     x = tr.state()
     limits = [ac.limits[s] for s in ("de", "da", "dr")]
     servo = [tr.de, 0.0, 0.0]

@@ -566,3 +566,11 @@ def test_pi_gain_validation():
         PILaw(PIGains(kp_de=2.0))
     with pytest.raises(ValueError, match="tau_cmd"):
         PILaw(config=CommonConfig(tau_cmd=-0.1))
+
+
+def test_controller_adapters_declare_parameters_through_law_parameters():
+    """A law adapter that overrides declare_parameters (the old hook) is refused at once."""
+    from ftfc_fmus.controller.fmu_base import ControllerSlave
+
+    with pytest.raises(TypeError, match="law_parameters"):
+        type("Old", (ControllerSlave,), {"declare_parameters": lambda self: None})
