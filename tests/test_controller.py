@@ -574,3 +574,24 @@ def test_controller_adapters_declare_parameters_through_law_parameters():
 
     with pytest.raises(TypeError, match="law_parameters"):
         type("Old", (ControllerSlave,), {"declare_parameters": lambda self: None})
+
+
+def test_one_rate_loop_gain_class_with_each_laws_defaults_and_rules():
+    """ANDI and INDI share RateLoopGains: INDI's default has no integral and accepts ki = 0,
+    ANDI needs every gain > 0."""
+    import dataclasses
+
+    from ftfc_fmus.controller.andi import ANDI_DEFAULT_GAINS
+    from ftfc_fmus.controller.indi import INDI_DEFAULT_GAINS
+    from ftfc_fmus.controller.rotational import RateLoopGains
+
+    assert INDILaw().gains == INDI_DEFAULT_GAINS and ANDILaw().gains == ANDI_DEFAULT_GAINS
+    assert INDI_DEFAULT_GAINS.ki_p == 0.0 and ANDI_DEFAULT_GAINS.ki_p > 0.0
+    with pytest.raises(ValueError, match=r"ki_q = 0.0: must be > 0"):
+        ANDILaw(dataclasses.replace(ANDI_DEFAULT_GAINS, ki_q=0.0))
+    with pytest.raises(ValueError, match=r"ki_r = -1.0: must be >= 0"):
+        INDILaw(dataclasses.replace(INDI_DEFAULT_GAINS, ki_r=-1.0))
+    with pytest.raises(ValueError, match=r"kp_p = 0.0: must be > 0"):
+        INDILaw(dataclasses.replace(INDI_DEFAULT_GAINS, kp_p=0.0))
+    with pytest.raises(TypeError):
+        RateLoopGains()                               # no law-neutral defaults

@@ -40,7 +40,7 @@ integrators.
 
 FMU parameters (declared once, by the dataclasses below and ``parameters.parameters_of``):
 ``RateLoopGains`` with ``ANDI_DEFAULT_GAINS`` as start values, ``PIGains`` with the prefix
-``pi_`` (``PI_FALLBACK``), ``EngageConfig`` (field names = FMU names) and ``GuardConfig``
+``pi_`` (``PI_PREFIX``), ``EngageConfig`` (field names = FMU names) and ``GuardConfig``
 (prefix ``guard_``).
 """
 
@@ -69,8 +69,11 @@ MOMENT_ESTIMATES = ("Cl_0", "Cl_b", "Cl_p", "Cl_r", "Cl_da", "Cl_dr",
 ANDI_DEFAULT_GAINS = RateLoopGains(kp_p=10.0, ki_p=4.0, kp_q=8.0, ki_q=4.0, kp_r=8.0, ki_r=2.0)
 """ANDI's rate-loop gains (the start values of its FMU parameters kp_p ... ki_r)."""
 
-PI_FALLBACK = ("pi_", "before engagement (PI law): ")
-"""FMI name prefix and description prefix of the PI fallback's gains (``PIGains``)."""
+PI_PREFIX = "pi_"
+"""FMI name prefix of the PI fallback's gains (``PIGains``: pi_kp_da, ...)."""
+
+PI_TEXT_PREFIX = "before engagement (PI law): "
+"""Description prefix of the PI fallback's gains."""
 
 GUARD_PREFIX = "guard_"
 """FMI name prefix of the ``GuardConfig`` fields (guard_floor, ...)."""
@@ -191,7 +194,7 @@ class ANDILaw(RateLaw):
         self.gains = gains or dataclasses.replace(ANDI_DEFAULT_GAINS)
         self.gains.check()
         self.pi_gains = pi_gains or PIGains()
-        self.pi_gains.check(PI_FALLBACK[0])
+        self.pi_gains.check(PI_PREFIX)
         self.engage_config = engage or EngageConfig()
         self.engage_config.check()
         ac = self.aircraft

@@ -7,7 +7,8 @@ from .andi import (
     ANDI_DEFAULT_GAINS,
     GUARD_PREFIX,
     MOMENT_ESTIMATES,
-    PI_FALLBACK,
+    PI_PREFIX,
+    PI_TEXT_PREFIX,
     ANDILaw,
     EngageConfig,
     GuardConfig,
@@ -26,9 +27,8 @@ class ControllerANDI(ControllerSlave):
     INPUTS = ("alpha", "h") + MOMENT_ESTIMATES
 
     def law_parameters(self) -> dict[str, Param]:
-        pi_prefix, pi_text = PI_FALLBACK
         return {**parameters_of(RateLoopGains, defaults=ANDI_DEFAULT_GAINS),
-                **parameters_of(PIGains, prefix=pi_prefix, text_prefix=pi_text),
+                **parameters_of(PIGains, prefix=PI_PREFIX, text_prefix=PI_TEXT_PREFIX),
                 **parameters_of(EngageConfig),
                 **parameters_of(GuardConfig, prefix=GUARD_PREFIX)}
 
@@ -38,7 +38,7 @@ class ControllerANDI(ControllerSlave):
     def make_law(self, config: CommonConfig) -> ANDILaw:
         values = self.__dict__
         self.andi_engaged = False
-        return ANDILaw(config_from(RateLoopGains, values), config_from(PIGains, values, PI_FALLBACK[0]),
+        return ANDILaw(config_from(RateLoopGains, values), config_from(PIGains, values, PI_PREFIX),
                        config_from(GuardConfig, values, GUARD_PREFIX), config_from(EngageConfig, values),
                        config)
 
