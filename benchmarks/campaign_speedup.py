@@ -22,9 +22,9 @@ def timed(workers: int, coupling: bool) -> tuple[float, float]:
         state = run_campaign(Path(tmp), workers=workers, settings=CampaignSettings(coupling_study=coupling),
                              log=lambda m: None)
         total = time.perf_counter() - t0
-    if state["failed"]:
-        raise SystemExit(f"jobs failed: {state['failed']}")
-    return state["wall_time"], total
+    if state.failed:
+        raise SystemExit(f"jobs failed: {state.failed}")
+    return state.wall_time, total
 
 
 def main() -> None:

@@ -34,9 +34,9 @@ DEG = 180.0 / math.pi
 def one_run(job: tuple[str, str, float]) -> dict[str, Any]:
     """Run the validation scenario for (controller, coupling, step); metrics or the error."""
     from ftfc.errors import FtfcError
-    from ftfc.study.metrics import compute_metrics
     from ftfc.run import run_scenario
     from ftfc.scenario import load_scenario
+    from ftfc.study.metrics import compute_metrics
 
     controller, coupling, h = job
     sc = load_scenario(SCENARIO)

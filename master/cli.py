@@ -77,7 +77,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else Path("out") / Path(args.scenario).stem
     run = run_scenario(args.scenario, controller=args.controller, out=out, coupling=args.coupling,
                        stop_time=args.stop_time, step_size=args.step_size, fmu_dir=Path(args.fmu_dir),
-                       quiet=args.quiet, parameters=parse_overrides(args.set))
+                       quiet=args.quiet, parameters=parse_overrides(args.set), plots=not args.no_plots)
     if not args.quiet:
         s = run.summary
         print(f"{run.scenario.name}: {s['stop_time'] - s['start_time']:g} s simulated in {s['wall_time']:.2f} s "
@@ -86,13 +86,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_campaign(args: argparse.Namespace) -> int:
-    from .study.campaign import CampaignSettings, run_campaign
+    from .study.campaign import CampaignSettings, MonteCarloSettings, run_campaign
 
     mc = None
     if args.monte_carlo:
-        mc = {"offsets": _numbers("--mc-offsets", args.mc_offsets) if args.mc_offsets else
-              [-0.35, -0.25, -0.15, -0.05, 0.05, 0.15, 0.25, 0.35],
-              "failure_times": _numbers("--mc-times", args.mc_times) if args.mc_times else [None]}
+        given = {"offsets": _numbers("--mc-offsets", args.mc_offsets) if args.mc_offsets else None,
+                 "failure_times": _numbers("--mc-times", args.mc_times) if args.mc_times else None}
+        mc = MonteCarloSettings(**{k: tuple(v) for k, v in given.items() if v is not None})
     if args.stop_time is not None and not 0.0 < args.stop_time < math.inf:
         raise FtfcError(f"--stop-time {args.stop_time}: must be a positive finite time [s]")
     settings = CampaignSettings(coupling_study=not args.no_coupling_study, monte_carlo=mc,
@@ -101,11 +101,11 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
         raise FtfcError(f"--workers {args.workers}: must be at least 1")
     state = run_campaign(Path(args.out), workers=args.workers, scheduler=args.scheduler, settings=settings,
                          log=(lambda m: None) if args.quiet else print)
-    if state["failed"] and args.quiet:   # failures are not progress: say them even when quiet
-        first = state["failed"][0]
-        print(f"ftfc campaign: {len(state['failed'])} job(s) failed, the first {first['name']}: {first['error']}",
+    if state.failed and args.quiet:   # failures are not progress: say them even when quiet
+        first = state.failed[0]
+        print(f"ftfc campaign: {len(state.failed)} job(s) failed, the first {first.name}: {first.error}",
               file=sys.stderr)
-    return 1 if state["failed"] else 0
+    return 1 if state.failed else 0
 
 
 def _numbers(option: str, text: str) -> list[float]:
@@ -122,6 +122,7 @@ def _numbers(option: str, text: str) -> list[float]:
 def make_parser() -> argparse.ArgumentParser:
     """The argument parser of ``ftfc`` with all subcommands."""
     from .build import DEFAULT_OUT
+    from .cosim import COUPLINGS
 
     parser = argparse.ArgumentParser(prog="ftfc", description="Fault-tolerant flight control co-simulation")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -137,12 +138,14 @@ def make_parser() -> argparse.ArgumentParser:
     p.add_argument("scenario", help="scenario TOML file")
     p.add_argument("--controller", help="PI, ANDI, INDI or a path to a controller FMU")
     p.add_argument("--out", help="output folder (default out/<scenario name>)")
-    p.add_argument("--coupling", choices=("jacobi", "gauss-seidel"))
+    p.add_argument("--coupling", choices=COUPLINGS)
     p.add_argument("--stop-time", type=float, dest="stop_time")
     p.add_argument("--step-size", type=float, dest="step_size")
     p.add_argument("--set", action="append", default=[], metavar="INSTANCE.VARIABLE=VALUE",
                    help="override a parameter after the scenario's own (repeatable), e.g. controller.filter_wn=80")
     p.add_argument("--fmu-dir", default=str(DEFAULT_OUT), dest="fmu_dir", help="where the FMUs are built")
+    p.add_argument("--no-plots", action="store_true", dest="no_plots",
+                   help="write results.csv and summary.json only (drawing the PNGs is most of a short run)")
     p.add_argument("--quiet", action="store_true", help="no progress bar, no summary line")
     p.set_defaults(func=_cmd_run)
 

@@ -15,13 +15,16 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from ftfc_fmus.actuators.model import FAILURE_MODE_NAMES, SURFACE_NAMES
+
 from .cosim import COUPLINGS
 from .errors import FtfcError
 from .pilot import SIGNALS, Program, default_programs, program_from_spec, segments_from_spec
 
-FAILURE_MODES = {"none": 0, "hardover": 1, "lock": 2, "loss": 3, "floating": 4, "runaway": 5}
+FAILURE_MODES = FAILURE_MODE_NAMES
 """Failure mode names (scenario files) and the actuators' failure_mode integers."""
-SURFACES = {"elevator": 0, "aileron": 1, "rudder": 2}
+SURFACES = SURFACE_NAMES
+"""Surface names (scenario files) and the actuators' failure_surface integers."""
 FAILURE_PREFIXED = ("mode", "surface", "offset", "share", "factor", "time")
 FAILURE_OPTIONS = ("lock_at_angle", "lock_angle", "runaway_rate", "float_gain", "float_share")
 FAILURE_KEYS = {*FAILURE_PREFIXED, *FAILURE_OPTIONS}

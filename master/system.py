@@ -94,12 +94,11 @@ def default_system(fmu_dir: Path, controller: str = "PI") -> System:
 def default_parameters() -> dict[str, dict[str, float | int | bool]]:
     """Parameter values written into the default SSP: the data file's trim condition, the
     actuators started at that trim, no failure."""
-    from ftfc_fmus.airframe.model import AirframeModel
-    from ftfc_fmus.airframe.trim import trim
+    from ftfc_fmus.airframe.trim import default_trim
     from ftfc_fmus.common.aircraft import citation
 
     ac = citation()
-    t = trim(AirframeModel(ac), ac.trim_altitude, ac.trim_airspeed)
+    t = default_trim()
     return {"airframe": {"h0": ac.trim_altitude, "V0": ac.trim_airspeed, "psi0": ac.trim_heading},
             "actuators": {"de0": t.de, "failure_mode": 0, "failure_time": -1.0}}
 

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave
+from fmpy.fmi2 import FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
 
 
 class Slave:
@@ -50,5 +52,44 @@ class Slave:
 
     def close(self) -> None:
         self.fmu.terminate()
+        self.fmu.freeInstance()
+        shutil.rmtree(self.dir, ignore_errors=True)
+
+
+def ftfc_cli(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
+    """Run ``ftfc`` as a user does (``python -m ftfc.cli``), capturing its output."""
+    return subprocess.run([sys.executable, "-m", "ftfc.cli", *args], capture_output=True, text=True, cwd=cwd)
+
+
+class LoggedInstance:
+    """An FMU instance whose log messages are kept (``messages``: (status, text)), to read
+    what a failed call says; not initialized, so a test can provoke a failing initialization."""
+
+    def __init__(self, path, parameters: dict) -> None:
+        self.messages: list[tuple[int, str]] = []
+        self.md = read_model_description(str(path))
+        self.dir = extract(str(path))
+        self._cb = fmi2CallbackFunctions()
+        self._cb.logger = fmi2CallbackLoggerTYPE(
+            lambda env, inst, status, cat, msg: self.messages.append((status, msg.decode())))
+        self._cb.allocateMemory = defaultCallbacks.allocateMemory
+        self._cb.freeMemory = defaultCallbacks.freeMemory
+        # No fmpy addLoggerProxy here: its proxy keeps ONE process-wide logger pointer, which
+        # would then point at this short-lived callback and crash the next FMU that logs.
+        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.dir,
+                             modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName="bad")
+        self.fmu.instantiate(callbacks=self._cb, loggingOn=True)
+        self.fmu.setupExperiment(startTime=0.0)
+        vars_ = {v.name: v for v in self.md.modelVariables}
+        for name, value in parameters.items():
+            v = vars_[name]
+            if v.type == "Real":
+                self.fmu.setReal([v.valueReference], [float(value)])
+            elif v.type == "Integer":
+                self.fmu.setInteger([v.valueReference], [int(value)])
+            else:
+                self.fmu.setBoolean([v.valueReference], [bool(value)])
+
+    def close(self) -> None:
         self.fmu.freeInstance()
         shutil.rmtree(self.dir, ignore_errors=True)

@@ -4,15 +4,13 @@ from __future__ import annotations
 
 import math
 import random
-import shutil
 
 import fmpy
 import pytest
-from fmpy import extract, read_model_description
+from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
 from fmpy.validation import validate_fmu
-from fmu_helpers import Slave
+from fmu_helpers import LoggedInstance, Slave
 from ftfc_fmus.actuators.model import SURFACES, ActuatorModel, FailureConfig, FailureMode, ServoConfig
 from ftfc_fmus.common.aircraft import citation
 from ftfc_fmus.common.contract import ACTUATOR_INPUTS, ACTUATOR_OUTPUTS
@@ -391,39 +389,6 @@ def test_fmu_state_round_trip(fmu) -> None:
         s.close()
 
 
-class _LoggedInstance:
-    """An FMU instance with a Python logger, to read the messages of a failed initialization."""
-
-    def __init__(self, path, parameters: dict) -> None:
-        self.messages: list[tuple[int, str]] = []
-        self.md = read_model_description(str(path))
-        self.dir = extract(str(path))
-        self._cb = fmi2CallbackFunctions()
-        self._cb.logger = fmi2CallbackLoggerTYPE(
-            lambda env, inst, status, cat, msg: self.messages.append((status, msg.decode())))
-        self._cb.allocateMemory = defaultCallbacks.allocateMemory
-        self._cb.freeMemory = defaultCallbacks.freeMemory
-        # No fmpy addLoggerProxy here: its proxy keeps ONE process-wide logger pointer, which
-        # would then point at this short-lived callback and crash the next FMU that logs.
-        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.dir,
-                             modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName="bad")
-        self.fmu.instantiate(callbacks=self._cb, loggingOn=True)
-        self.fmu.setupExperiment(startTime=0.0)
-        vars_ = {v.name: v for v in self.md.modelVariables}
-        for name, value in parameters.items():
-            v = vars_[name]
-            if v.type == "Real":
-                self.fmu.setReal([v.valueReference], [float(value)])
-            elif v.type == "Integer":
-                self.fmu.setInteger([v.valueReference], [int(value)])
-            else:
-                self.fmu.setBoolean([v.valueReference], [bool(value)])
-
-    def close(self) -> None:
-        self.fmu.freeInstance()
-        shutil.rmtree(self.dir, ignore_errors=True)
-
-
 @pytest.mark.parametrize(("parameters", "text"), [
     ({"failure_mode": 7}, "failure_mode = 7"),
     ({"failure_surface": 3}, "failure_surface = 3"),
@@ -436,7 +401,7 @@ class _LoggedInstance:
     ({"failure_factor": -0.5}, "failure_factor = -0.5"),
 ])
 def test_fmu_bad_parameters_fail_initialization(fmu, parameters: dict, text: str) -> None:
-    inst = _LoggedInstance(fmu, parameters)
+    inst = LoggedInstance(fmu, parameters)
     try:
         with pytest.raises(FMICallException):
             inst.fmu.enterInitializationMode()

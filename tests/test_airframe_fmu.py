@@ -6,7 +6,7 @@ import fmpy
 import numpy as np
 import pytest
 from fmpy.validation import validate_fmu
-from fmu_helpers import Slave
+from fmu_helpers import LoggedInstance, Slave
 from ftfc_fmus.airframe.model import AirframeModel
 from ftfc_fmus.airframe.trim import trim
 
@@ -86,38 +86,13 @@ def test_sensor_noise_is_seeded_and_truth_stays_clean(airframe):
 
 
 def test_impossible_trim_fails_initialization_with_message(airframe):
-    from fmpy import extract, read_model_description
-    from fmpy.fmi2 import FMU2Slave
-
-    md = read_model_description(str(airframe))
-    vr = {v.name: v.valueReference for v in md.modelVariables}
-    messages = []
-
-    from fmpy.fmi2 import (
-        calloc,
-        fmi2CallbackAllocateMemoryTYPE,
-        fmi2CallbackFreeMemoryTYPE,
-        fmi2CallbackFunctions,
-        fmi2CallbackLoggerTYPE,
-        free,
-    )
-
-    def logger(env, name, status, category, message):
-        messages.append(message.decode())
-
-    cb = fmi2CallbackFunctions()
-    cb.logger = fmi2CallbackLoggerTYPE(logger)
-    cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-    cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-    fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(airframe)), modelIdentifier="Airframe",
-                    instanceName="stall")
-    fmu.instantiate(callbacks=cb, loggingOn=True)
-    fmu.setupExperiment(startTime=0.0)
-    fmu.setReal([vr["V0"]], [35.0])
-    with pytest.raises(Exception, match="fmi2EnterInitializationMode"):
-        fmu.enterInitializationMode()
-    fmu.freeInstance()  # while cb (and its logger) is still alive
-    text = " ".join(messages)
+    inst = LoggedInstance(airframe, {"V0": 35.0})
+    try:
+        with pytest.raises(Exception, match="fmi2EnterInitializationMode"):
+            inst.fmu.enterInitializationMode()
+    finally:
+        inst.close()       # while the callbacks (and their logger) are still alive
+    text = " ".join(msg for _, msg in inst.messages)
     assert "V0 = 35 m/s" in text and "below stall" in text
 
 

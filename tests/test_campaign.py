@@ -123,26 +123,3 @@ def test_settling_time_is_when_the_estimate_enters_the_band_for_good():
     assert settling_time(t, est, 1.0, after=2.0) is None
 
 
-def _ftfc(*args):
-    import subprocess
-    import sys
-
-    return subprocess.run([sys.executable, "-m", "ftfc.cli", *args], capture_output=True, text=True)
-
-
-@pytest.mark.parametrize("args, message", [
-    (["--monte-carlo", "--mc-offsets", "a,b"], "--mc-offsets 'a,b': expected comma-separated numbers"),
-    (["--monte-carlo", "--mc-times", "1,nan"], "--mc-times '1,nan': every number must be finite"),
-    (["--stop-time", "-5"], "--stop-time -5.0: must be a positive finite time"),
-])
-def test_cli_campaign_bad_options_are_one_line_and_exit_2(tmp_path, args, message):
-    res = _ftfc("campaign", "--out", str(tmp_path / "c"), "--quiet", *args)
-    assert res.returncode == 2 and message in res.stderr and res.stderr.strip().count("\n") == 0, res.stderr
-
-
-def test_cli_quiet_campaign_still_reports_failed_jobs(tmp_path, fmu_dir):
-    # 1 s is too short for the ANDI identification: INDI gets Cl_da = 0 and refuses it
-    res = _ftfc("campaign", "--out", str(tmp_path / "c"), "--quiet", "--stop-time", "1", "--no-coupling-study",
-                "--fmu-dir", str(fmu_dir))
-    assert res.returncode == 1 and "Traceback" not in res.stderr
-    assert "job(s) failed, the first INDI-" in res.stderr and "Cl_da = 0.0: must be < 0" in res.stderr

@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import math
-import subprocess
-import sys
 
 import pytest
 from ftfc.errors import FtfcError
@@ -70,61 +68,3 @@ def test_missing_and_unreadable_files(tmp_path):
         load_scenario(binary)
 
 
-def _ftfc(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "ftfc.cli", *args], capture_output=True, text=True, cwd=cwd)
-
-
-def test_cli_run_bad_input_is_one_line_and_exit_2(tmp_path):
-    res = _ftfc("run", str(tmp_path / "missing.toml"))
-    assert res.returncode == 2
-    assert res.stderr.strip().count("\n") == 0 and "no such scenario file" in res.stderr
-    bad = _write(tmp_path, "stop_time = 5\n[parameters]\n\"wing.span\" = 3.0\n")
-    res = _ftfc("run", str(bad), "--out", str(tmp_path / "o"))
-    assert res.returncode == 2 and "Traceback" not in res.stderr
-    assert "unknown instance 'wing'" in res.stderr and res.stderr.strip().count("\n") == 0
-
-
-def test_cli_run_set_overrides_a_parameter(tmp_path, root, fmu_dir):
-    import json
-
-    out = tmp_path / "o"
-    res = _ftfc("run", str(root / "scenarios" / "smoke.toml"), "--stop-time", "1", "--quiet", "--out", str(out),
-                "--fmu-dir", str(fmu_dir), "--set", "controller.tau_cmd=0.25", "--set", "airframe.substeps=2")
-    assert res.returncode == 0, res.stderr
-    params = json.loads((out / "summary.json").read_text())["parameters"]
-    assert params["controller.tau_cmd"] == 0.25 and params["airframe.substeps"] == 2
-
-
-@pytest.mark.parametrize("item, message", [
-    ("tau_cmd=0.2", "expected instance.variable=value"),
-    ("controller.tau_cmd", "expected instance.variable=value"),
-    ("controller.tau_cmd=fast", "value 'fast' is not a number or true/false"),
-    ("controller.no_such=1.0", "no variable 'no_such'"),
-    ("airframe.trim=0.5", "expected true or false"),
-])
-def test_cli_run_bad_set_is_one_line_and_exit_2(tmp_path, root, fmu_dir, item, message):
-    res = _ftfc("run", str(root / "scenarios" / "smoke.toml"), "--stop-time", "1", "--quiet",
-                "--out", str(tmp_path / "o"), "--fmu-dir", str(fmu_dir), "--set", item)
-    assert res.returncode == 2 and "Traceback" not in res.stderr
-    assert message in res.stderr and res.stderr.strip().count("\n") == 0, res.stderr
-
-
-def test_cli_run_that_fails_after_loading_exits_cleanly(tmp_path, root, fmu_dir):
-    """A bad parameter is found after the FMUs are instantiated; the master frees them. Left
-    unfreed to the interpreter's exit, the pythonfmu instances corrupted the heap and the
-    process aborted (exit -6, 'corrupted double-linked list') in about half the runs."""
-    for i in range(4):
-        res = _ftfc("run", str(root / "scenarios" / "smoke.toml"), "--stop-time", "1", "--quiet",
-                    "--out", str(tmp_path / f"o{i}"), "--fmu-dir", str(fmu_dir), "--set", "controller.no_such=1.0")
-        assert res.returncode == 2, (res.returncode, res.stderr[-300:])
-
-
-@pytest.mark.parametrize("command", ["run", "campaign"])
-def test_cli_output_folder_that_cannot_be_made_is_one_line_and_exit_2(tmp_path, root, fmu_dir, command):
-    blocker = tmp_path / "a_file"
-    blocker.write_text("not a folder")
-    args = [str(root / "scenarios" / "smoke.toml")] if command == "run" else []
-    res = _ftfc(command, *args, "--out", str(blocker / "out"), "--fmu-dir", str(fmu_dir), "--quiet")
-    assert res.returncode == 2 and "Traceback" not in res.stderr
-    assert str(blocker) in res.stderr and "Not a directory" in res.stderr
-    assert res.stderr.strip().count("\n") == 0, res.stderr

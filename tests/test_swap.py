@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from fmu_helpers import ftfc_cli
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLE = ROOT / "examples" / "custom_controller"
@@ -28,8 +29,7 @@ def user_fmus(tmp_path_factory) -> dict[str, Path]:
 
 
 def _run(*args, cwd):
-    return subprocess.run([sys.executable, "-m", "ftfc.cli", "run", *args], capture_output=True, text=True,
-                          cwd=cwd, timeout=300)
+    return ftfc_cli("run", *args, cwd=cwd)
 
 
 def test_user_controller_flies_the_smoke_scenario(user_fmus, fmu_dir, tmp_path):

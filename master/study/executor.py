@@ -1,8 +1,8 @@
 """Parallel execution of campaign jobs: local processes (default) or a Dask cluster.
 
-A job is a plain dict, ``{"name": ..., "kind": ..., ...}``, executed by ``execute_job`` in a
-worker; the result is a dict with ``name``, ``ok`` and either the job's output or ``error``
-(a one-line message). A failed job never stops the others.
+A job is one of the dataclasses of ``ftfc.study.jobs``, executed by ``execute_job`` in a
+worker; the result is a dict with ``name``, ``ok``, ``wall_time`` and either the job's output
+or ``error`` (a one-line message). A failed job never stops the others.
 """
 
 from __future__ import annotations
@@ -16,23 +16,20 @@ from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wai
 from typing import Any
 
 from ..errors import FtfcError
-
-Job = dict[str, Any]
+from .jobs import Job
 
 
 def execute_job(job: Job) -> dict[str, Any]:
     """Run one job (in a worker process); never raises."""
-    from . import jobs as campaign_jobs
-
     t0 = time.perf_counter()
     try:
-        out = campaign_jobs.JOB_KINDS[job["kind"]](job)
-        return {"name": job["name"], "ok": True, "wall_time": time.perf_counter() - t0, **out}
+        out = job.execute()
+        return {"name": job.name, "ok": True, "wall_time": time.perf_counter() - t0, **out}
     except FtfcError as exc:
-        return {"name": job["name"], "ok": False, "error": str(exc), "wall_time": time.perf_counter() - t0}
+        return {"name": job.name, "ok": False, "error": str(exc), "wall_time": time.perf_counter() - t0}
     except Exception as exc:  # a bug in a job must not kill the campaign: report it
         last = traceback.extract_tb(exc.__traceback__)[-1]
-        return {"name": job["name"], "ok": False, "wall_time": time.perf_counter() - t0,
+        return {"name": job.name, "ok": False, "wall_time": time.perf_counter() - t0,
                 "error": f"{type(exc).__name__}: {exc} ({os.path.basename(last.filename)}:{last.lineno})"}
 
 
@@ -97,7 +94,7 @@ class DaskExecutor(Executor):
         self.workers = len(client.scheduler_info().get("workers", {})) or 1
 
     def submit(self, job: Job):
-        return self.client.submit(execute_job, job, pure=False, key=f"ftfc-{job['name']}-{time.time_ns()}")
+        return self.client.submit(execute_job, job, pure=False, key=f"ftfc-{job.name}-{time.time_ns()}")
 
     def wait_any(self, futures):
         from distributed import wait as dwait

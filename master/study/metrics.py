@@ -45,11 +45,11 @@ from typing import Any
 
 import numpy as np
 from ftfc_fmus.common.contract import CHANNELS
+from ftfc_fmus.common.units import DEG
 
 from ..recorder import Results
 from ..timebase import TIME_EPS
 
-DEG = math.pi / 180.0
 AXES = ("p", "q", "beta")
 CROSS_COUPLING_SCALE = {"p": 40.0 * DEG, "q": 20.0 * DEG, "beta": 5.0 * DEG}
 """Axis scales s_l of the cross-coupling error [rad/s, rad/s, rad]: seed 001 Table 4's

@@ -78,7 +78,8 @@ def expected_cl_da(failure: dict[str, Any]) -> float:
     """The Cl_da the identifier should find after the failure of the actuators' parameters
     ``failure`` (FMU parameter names, e.g. failure_mode, failure_offset): the actuators'
     own ``expected_derivatives`` (eq. 1.4 for the hardover), the truth if it leaves Cl_da."""
-    from ftfc_fmus.actuators.model import FailureConfig, expected_derivatives
+    from ftfc_fmus.actuators.effects import expected_derivatives
+    from ftfc_fmus.actuators.model import FailureConfig
 
     aero = citation().aero
     return expected_derivatives(aero, FailureConfig(**failure)).get("Cl_da", aero["Cl_da"])

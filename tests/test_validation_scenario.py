@@ -4,12 +4,11 @@ from __future__ import annotations
 
 import json
 import math
-import subprocess
-import sys
 import tomllib
 
 import numpy as np
 import pytest
+from fmu_helpers import ftfc_cli
 from ftfc.pilot.segments import GAINS
 from ftfc.run import run_scenario
 from ftfc.scenario import load_scenario
@@ -76,9 +75,8 @@ def test_validation_run_failure_starts_at_the_stated_time(root, fmu_dir, tmp_pat
     """`ftfc run` of the validation scenario (cut at 75 s) writes results, summary and plots;
     the hardover acts from the failure time on (the step that starts at 70 s)."""
     out = tmp_path / "val"
-    res = subprocess.run([sys.executable, "-m", "ftfc.cli", "run", str(root / "scenarios" / "validation.toml"),
-                          "--out", str(out), "--stop-time", "75", "--fmu-dir", str(fmu_dir)],
-                         capture_output=True, text=True)
+    res = ftfc_cli("run", str(root / "scenarios" / "validation.toml"), "--out", str(out), "--stop-time", "75",
+                   "--fmu-dir", str(fmu_dir))
     assert res.returncode == 0, res.stderr
     for name in ("results.csv", "summary.json", "rates.png", "surfaces.png", "trajectory.png"):
         assert (out / name).is_file() and (out / name).stat().st_size > 0, name
