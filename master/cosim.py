@@ -33,7 +33,7 @@ from collections.abc import Callable
 from ctypes import c_double, c_size_t
 
 from .errors import FtfcError
-from .fmu_unit import FmuUnit, failure_message, load_units
+from .fmu_unit import FmuUnit, apply_parameters, failure_message, load_units
 from .recorder import Recorder, Results, record_list
 from .signals import PILOT, SignalStore, check_connection
 from .system import System
@@ -81,6 +81,21 @@ def _stage(units: list[FmuUnit], h: float, starting: set[str], ending: set[str],
                 if n:
                     pulls.append((u.get[p.kind], u.c, p.vr, c_size_t(n), p.buf, u))
     return pushes, steps, pulls
+
+
+def build_plans(units: list[FmuUnit], coupling: str, h: float) -> list[tuple[list[tuple], list[tuple]]]:
+    """The stepping plans, one per phase of the step multiples (one without multirate):
+    (plan of a plain step, plan of a recording step); a plan is a list of stages, one
+    holding every unit (Jacobi) or one per unit in the given order (Gauss-Seidel)."""
+    period = math.lcm(*[u.multiple for u in units])
+    groups = [units] if coupling == "jacobi" else [[u] for u in units]
+    plans = []
+    for phase in range(period):
+        starting = {u.name for u in units if phase % u.multiple == 0}
+        ending = {u.name for u in units if (phase + 1) % u.multiple == 0}
+        plans.append(tuple([_stage(g, h, starting, ending, recording) for g in groups]
+                           for recording in (False, True)))
+    return plans
 
 
 class CoSimulation:
@@ -131,27 +146,7 @@ class CoSimulation:
 
     # ------------------------------------------------------------------ set-up
     def _apply_parameters(self, overrides: dict) -> None:
-        merged: dict[str, dict] = {n: dict(c.parameters) for n, c in self.system.components.items()}
-        for key, value in overrides.items():
-            inst, _, var = key.partition(".")
-            if not var:
-                raise FtfcError(f"parameter {key!r}: expected \"instance.variable\"")
-            if inst not in self.units:
-                raise FtfcError(f"parameter {key!r}: unknown instance {inst!r} "
-                                f"(instances: {', '.join(self.units)})")
-            merged[inst][var] = value
-        connected_inputs = {(c[2], c[3]) for c in self.system.connections}
-        for inst, values in merged.items():
-            unit = self.units[inst]
-            for var in values:
-                v = unit.variables.get(var)
-                if v is None:
-                    raise FtfcError(f"parameter {inst}.{var}: instance {inst} has no variable {var!r}")
-                if v.causality not in ("parameter", "input"):
-                    raise FtfcError(f"parameter {inst}.{var}: a {v.causality} cannot be set")
-                if (inst, var) in connected_inputs:
-                    raise FtfcError(f"parameter {inst}.{var}: input is driven by a connection")
-            unit.set_values(values, "parameter")
+        apply_parameters(self.units, self.system, overrides)
 
     def connections(self) -> list[tuple[str, str, str, str]]:
         """The system's connections plus the pilot's (to the targets that exist)."""
@@ -255,19 +250,9 @@ class CoSimulation:
 
     # ------------------------------------------------------------------ stepping
     def plans(self) -> list[tuple[list[tuple], list[tuple]]]:
-        """The stepping plans, one per phase of the step multiples (one without multirate):
-        (plan of a plain step, plan of a recording step); a plan is a list of stages."""
-        units = self.order if self.coupling == "gauss-seidel" else list(self.units)
-        multiples = [self.units[n].multiple for n in units]
-        period = math.lcm(*multiples)
-        plans = []
-        for phase in range(period):
-            starting = {n for n in units if phase % self.units[n].multiple == 0}
-            ending = {n for n in units if (phase + 1) % self.units[n].multiple == 0}
-            groups = [[self.units[n] for n in units]] if self.coupling == "jacobi" else [[self.units[n]] for n in units]
-            plans.append(tuple([_stage(g, self.h, starting, ending, recording) for g in groups]
-                               for recording in (False, True)))
-        return plans
+        """The stepping plans of this system (see :func:`build_plans`)."""
+        names = self.order if self.coupling == "gauss-seidel" else list(self.units)
+        return build_plans([self.units[n] for n in names], self.coupling, self.h)
 
     def _recorder(self, record: list[str] | None, rows: int) -> Recorder:
         record = record_list(record)
@@ -281,12 +266,10 @@ class CoSimulation:
             progress: Callable[[float], None] | None = None,
             on_step: Callable[[int, float], bool | None] | None = None) -> Results:
         """Step from the start time to ``stop_time``; record ``record`` (default: every
-        signal, Real ones first) every ``record_every`` steps.
-
-        ``on_step(k, t)``, if given, is called after every communication step, once the
-        outputs and the pilot of point k (time t) are in the signal store and the row is
-        recorded: a live pilot paces the run to the wall clock there. If it returns False
-        the run ends at t (``info["ended_early"]`` is t)."""
+        signal, Real ones first) every ``record_every`` steps. ``on_step(k, t)`` is called
+        after every step, once the outputs and the pilot of point k (time t) are in the store
+        and the row is recorded (a live pilot paces the run there); if it returns False the
+        run ends at t (``info["ended_early"]`` is t)."""
         if not (isinstance(stop_time, (int, float)) and math.isfinite(stop_time) and stop_time > self.t0):
             raise FtfcError(f"stop time {stop_time!r}: must be a finite time after the start time {self.t0}")
         if not self.initialized:
@@ -323,41 +306,26 @@ class CoSimulation:
                         failed = (u, "fmi2Get", t_next)
             if failed is not None:
                 u, call, at = failed
-                message = failure_message(f"instance {u.name}: {call}* failed at t = {at:.6g} s", u.log)
-                raise SimulationError(message, recorder.results(self._info(stop_time, wall0, recorder, message),
-                                                                copy=True))
+                self._stop(failure_message(f"instance {u.name}: {call}* failed at t = {at:.6g} s", u.log),
+                           stop_time, wall0, recorder)
             pilot(k + 1, t_next)
             if not math.isfinite(values.sum()):
-                message = self._non_finite(t_next)
-                raise SimulationError(message, recorder.results(self._info(stop_time, wall0, recorder, message),
-                                                                copy=True))
+                self._stop(non_finite_message(self.store, t_next), stop_time, wall0, recorder)
             self.k = k + 1
             if recording:
                 write_row(t_next)
             if progress is not None and (k + 1) % report_every == 0:
                 progress((k + 1) / n_steps)
             if on_step is not None and on_step(k + 1, t_next) is False:
-                info = self._info(stop_time, wall0, recorder)
+                info = run_info(self, stop_time, wall0, recorder.row)
                 info["ended_early"] = t_next
                 return recorder.results(info)
-        return recorder.results(self._info(stop_time, wall0, recorder))
+        return recorder.results(run_info(self, stop_time, wall0, recorder.row))
 
-    def _non_finite(self, t: float) -> str:
-        bad = next(n for n, x in zip(self.names, self.values.tolist()) if not math.isfinite(x))
-        inst, _, var = bad.partition(".")
-        return f"non-finite value in instance {inst}, variable {var} at t = {t:.6g} s"
-
-    def _info(self, stop_time: float, wall0: float, recorder: Recorder, stopped: str | None = None) -> dict:
-        wall = _time.perf_counter() - wall0
-        sim = (self.k if stopped is None else max(recorder.row - 1, 0)) * self.h
-        info = {"coupling": self.coupling, "step_size": self.h, "start_time": self.t0, "stop_time": stop_time,
-                "order": self.order if self.coupling == "gauss-seidel" else list(self.units),
-                "multirate": {n: u.multiple for n, u in self.units.items()},
-                "wall_time": wall, "real_time_factor": sim / wall if wall > 0 else math.inf,
-                "fmus": {n: str(u.path) for n, u in self.units.items()}}
-        if stopped:
-            info["stopped"] = stopped
-        return info
+    def _stop(self, message: str, stop_time: float, wall0: float, recorder: Recorder) -> None:
+        """End the run with SimulationError, keeping the rows recorded up to now."""
+        info = run_info(self, stop_time, wall0, recorder.row, message)
+        raise SimulationError(message, recorder.results(info, copy=True))
 
     def messages(self) -> list[str]:
         """Every FMU log message kept so far, ``instance [Status] text``, instance by instance."""
@@ -375,3 +343,25 @@ class CoSimulation:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def non_finite_message(store: SignalStore, t: float) -> str:
+    """The one-line message naming the first non-finite Real signal at time t."""
+    bad = next(n for n, x in zip(store.names, store.values.tolist()) if not math.isfinite(x))
+    inst, _, var = bad.partition(".")
+    return f"non-finite value in instance {inst}, variable {var} at t = {t:.6g} s"
+
+
+def run_info(sim: CoSimulation, stop_time: float, wall0: float, rows: int, stopped: str | None = None) -> dict:
+    """What summary.json says about a run: coupling, step, order, multirate, wall time and
+    real-time factor, the FMU files, and why it stopped early (``stopped``)."""
+    wall = _time.perf_counter() - wall0
+    sim_time = (sim.k if stopped is None else max(rows - 1, 0)) * sim.h
+    info = {"coupling": sim.coupling, "step_size": sim.h, "start_time": sim.t0, "stop_time": stop_time,
+            "order": sim.order if sim.coupling == "gauss-seidel" else list(sim.units),
+            "multirate": {n: u.multiple for n, u in sim.units.items()},
+            "wall_time": wall, "real_time_factor": sim_time / wall if wall > 0 else math.inf,
+            "fmus": {n: str(u.path) for n, u in sim.units.items()}}
+    if stopped:
+        info["stopped"] = stopped
+    return info

@@ -217,3 +217,29 @@ def load_units(paths: dict[str, Path], start_time: float, into: dict[str, FmuUni
         into[name] = FmuUnit(name, path, fmu, md, unzipdir, log)
     for unit in into.values():
         unit.fmu.setupExperiment(startTime=start_time)
+
+
+def apply_parameters(units: dict[str, FmuUnit], system, overrides: dict) -> None:
+    """Set the system's parameter values, then ``overrides`` ("instance.variable" = value),
+    on the instantiated ``units``; refuse unknown instances and variables, outputs, and
+    inputs that a connection drives (one line naming the parameter)."""
+    merged: dict[str, dict] = {n: dict(c.parameters) for n, c in system.components.items()}
+    for key, value in overrides.items():
+        inst, _, var = key.partition(".")
+        if not var:
+            raise FtfcError(f"parameter {key!r}: expected \"instance.variable\"")
+        if inst not in units:
+            raise FtfcError(f"parameter {key!r}: unknown instance {inst!r} (instances: {', '.join(units)})")
+        merged[inst][var] = value
+    connected_inputs = {(c[2], c[3]) for c in system.connections}
+    for inst, values in merged.items():
+        unit = units[inst]
+        for var in values:
+            v = unit.variables.get(var)
+            if v is None:
+                raise FtfcError(f"parameter {inst}.{var}: instance {inst} has no variable {var!r}")
+            if v.causality not in ("parameter", "input"):
+                raise FtfcError(f"parameter {inst}.{var}: a {v.causality} cannot be set")
+            if (inst, var) in connected_inputs:
+                raise FtfcError(f"parameter {inst}.{var}: input is driven by a connection")
+        unit.set_values(values, "parameter")

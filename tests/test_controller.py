@@ -348,13 +348,6 @@ def test_hardover_roll_rate_error_at_most_half_of_pi(hardover, name):
     assert rms_p_after(hardover[name]) <= 0.5 * rms_p_after(hardover["PI"])
 
 
-@pytest.mark.xfail(strict=True, reason="1.0 deg/s is beyond ANDI fed the exact post-failure model "
-                   "(see test_oracle_andi_misses_one_deg_per_s; docs/controllers.md)")
-@pytest.mark.parametrize("name", ("ANDI", "INDI"))
-def test_hardover_roll_rate_error_at_most_1_deg_per_s(hardover, name):
-    assert rms_p_after(hardover[name]) <= 1.0 * DEG
-
-
 def test_andi_with_a_slow_identifier_stays_controllable():
     """Estimates 0.2 s after the failure (five times the project identifier's latency)."""
     f = _validation(ANDILaw(engage=EngageConfig(andi_engage_time=5.0)), estimate_delay=0.2, detect_delay=0.05)

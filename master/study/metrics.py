@@ -227,20 +227,25 @@ def compute_metrics(results: Results, reference_tau: float, failure_time: float 
                                               None if phi is None else phi[after], recovery_rate_band,
                                               recovery_bank_band, recovery_hold)
     if have_resets:
-        delays = {}
-        for c, r in resets.items():
-            first = _first_increase(t, r, i_f)
-            delays[c] = None if first is None else first - tf
-        out["detection_delay"] = delays
-        before = masks["before"]
-        out["resets_before"] = {c: _count(r, before) for c, r in resets.items()}
-        out["resets_after"] = {c: _count(r, after) for c, r in resets.items()}
+        out.update(_detection_metrics(t, resets, i_f, tf, masks))
     fd = _column(results, "identifier.fault_detected")
     if fd is not None:
         first = _first_increase(t, fd, i_f)
         out["fault_detected_delay"] = None if first is None else first - tf
         out["fault_detected_before"] = bool(i_f > 0 and fd[i_f - 1] > 0.5)
     return out
+
+
+def _detection_metrics(t: np.ndarray, resets: dict[str, np.ndarray], i_f: int, tf: float,
+                       masks: dict[str, np.ndarray]) -> dict[str, Any]:
+    """detection_delay, resets_before and resets_after per identifier channel."""
+    delays = {}
+    for c, r in resets.items():
+        first = _first_increase(t, r, i_f)
+        delays[c] = None if first is None else first - tf
+    return {"detection_delay": delays,
+            "resets_before": {c: _count(r, masks["before"]) for c, r in resets.items()},
+            "resets_after": {c: _count(r, masks["after"]) for c, r in resets.items()}}
 
 
 def _count(resets: np.ndarray, mask: np.ndarray) -> int:
