@@ -7,7 +7,7 @@ With ``--ref REV`` the script checks REV out into a temporary git worktree, inst
 a venv of its own there, runs its default campaign, then runs this tree's; with
 ``--ref-dir``/``--new-dir`` it compares two campaign folders made before. It compares every
 run's metrics (metrics.json) and the monitor study's scores (campaign.json) value by value,
-exactly (==), and prints each difference; exit status 1 if there is one. Runs present in
+exactly (==), the coupling study's runs included, and prints each difference; exit status 1 if there is one. Runs present in
 only one of the two (a controller added since) are listed, not counted as differences.
 """
 
@@ -39,6 +39,8 @@ def compare(ref: Path, new: Path) -> int:
             raise SystemExit(f"{folder}: no metrics.json (not a finished campaign folder)")
     ref_m = json.loads((ref / "metrics.json").read_text())
     new_m = json.loads((new / "metrics.json").read_text())
+    for name, m in (("ref", ref_m), ("new", new_m)):      # the coupling study's runs too
+        m.update(json.loads(((ref if name == "ref" else new) / "campaign.json").read_text()).get("coupling", {}))
     only = sorted(set(ref_m) ^ set(new_m))
     if only:
         print(f"runs in one campaign only (not compared): {', '.join(only)}")

@@ -158,13 +158,20 @@ def _named(value: Any, table: dict[str, int], where: str, what: str) -> int:
     return value
 
 
-def _failure(sc: Scenario, spec: Any, source: str) -> None:
+def _section(spec: Any, where: str, allowed) -> bool:
+    """Whether a scenario table is given; refuse one that is not a table or has unknown keys."""
     if spec is None:
-        return
-    where = f"{source}: failure"
+        return False
     if not isinstance(spec, dict):
         raise FtfcError(f"{where}: expected a table")
-    _unknown(spec, FAILURE_KEYS, where)
+    _unknown(spec, allowed, where)
+    return True
+
+
+def _failure(sc: Scenario, spec: Any, source: str) -> None:
+    where = f"{source}: failure"
+    if not _section(spec, where, FAILURE_KEYS):
+        return
     out: dict[str, Any] = {}
     for key, value in spec.items():
         if key in ("mode", "surface"):
@@ -189,12 +196,9 @@ def _failure(sc: Scenario, spec: Any, source: str) -> None:
 
 
 def _record(sc: Scenario, spec: Any, source: str) -> None:
-    if spec is None:
-        return
     where = f"{source}: record"
-    if not isinstance(spec, dict):
-        raise FtfcError(f"{where}: expected a table")
-    _unknown(spec, RECORD_KEYS, where)
+    if not _section(spec, where, RECORD_KEYS):
+        return
     if "interval" in spec:
         sc.record_interval = _number(spec["interval"], f"{where}.interval", positive=True, allow_zero=False)
     if "signals" in spec:
@@ -205,12 +209,9 @@ def _record(sc: Scenario, spec: Any, source: str) -> None:
 
 
 def _pilot(sc: Scenario, spec: Any, source: str) -> None:
-    if spec is None:
-        return
     where = f"{source}: pilot"
-    if not isinstance(spec, dict):
-        raise FtfcError(f"{where}: expected a table")
-    _unknown(spec, (*SIGNALS, "segments"), where)
+    if not _section(spec, where, (*SIGNALS, "segments")):
+        return
     if "segments" in spec:
         plain = [k for k in SIGNALS if k in spec]
         if plain:
