@@ -124,6 +124,8 @@ class RateLaw:
     """
 
     name = "rate law"
+    #: False for a law without a ``reset`` input (its inputs need no ``reset`` attribute)
+    reads_reset = True
     #: sign of d(surface)/d(integrator) per channel, used by the anti-windup logic
     _int_sign = (-1.0, -1.0, -1.0)
 
@@ -157,7 +159,7 @@ class RateLaw:
         trim (elevator de_trim, aileron and rudder 0): a trimmed start has no transient."""
         self.p_c, self.q_c, self.beta_c = s.p_ref, s.q_ref, s.beta_ref
         self.pdot_c = self.qdot_c = self.betadot_c = 0.0
-        self._reset_prev = bool(s.reset)
+        self._reset_prev = bool(s.reset) if self.reads_reset else False
         self.de, self.da, self.dr = s.de_trim, 0.0, 0.0
         self.started = True
 
@@ -166,10 +168,11 @@ class RateLaw:
         """Commands (de, da, dr) [rad] from inputs ``s`` at time t [s], for the step h [s]."""
         if not self.started:
             self.start(s)
-        reset = s.reset
-        if reset and not self._reset_prev:
-            self.reset_integrators()
-        self._reset_prev = reset
+        if self.reads_reset:
+            reset = s.reset
+            if reset and not self._reset_prev:
+                self.reset_integrators()
+            self._reset_prev = reset
         cfg = self.config
         if h != self._h:
             self._h = h

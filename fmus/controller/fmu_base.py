@@ -47,11 +47,14 @@ def default_trim_elevator() -> float:
 class ControllerSlave(ComponentSlave):
     """Shared declarations and life cycle of the controller FMUs.
 
-    Subclasses set ``INPUTS`` (extra contract inputs beyond ``COMMON_INPUTS``), declare
+    Subclasses set ``INPUTS`` (extra contract inputs beyond ``COMMON_INPUTS``; ``RESET_INPUT``
+    False leaves ``reset`` out), declare
     their own parameters in ``declare_parameters`` and build their law in ``make_law``.
     """
 
     INPUTS: tuple[str, ...] = ()
+    #: False for a law without a ``reset`` input (``RateLaw.reads_reset``)
+    RESET_INPUT = True
     author = "ftfc"
 
     def __init__(self, **kwargs: Any) -> None:
@@ -71,7 +74,8 @@ class ControllerSlave(ComponentSlave):
                      "add the turn-coordination yaw rate g sin(phi) cos(theta) / V to the yaw-rate command")
         self.declare_parameters()
         de0 = default_trim_elevator()
-        for name in COMMON_INPUTS + self.INPUTS:
+        common = COMMON_INPUTS if self.RESET_INPUT else tuple(n for n in COMMON_INPUTS if n != "reset")
+        for name in common + self.INPUTS:
             start: float | bool = citation().trim_airspeed if name == "V" else 0.0
             if name == "h":
                 start = citation().trim_altitude

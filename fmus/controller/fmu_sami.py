@@ -1,0 +1,63 @@
+"""pythonfmu adapter of structured adaptive model inversion: ControllerSAMI.fmu (no law here).
+
+Reads the pilot commands and the airframe's states only: no identifier estimates, no
+``reset`` input. Parameters come from the law's configuration dataclasses (``SAMIGains``
+with the prefix ``sami_``, ``AdaptationConfig`` unprefixed); outputs are the adapted
+D, E (per surface), C_a (3x3, rows and columns p, q, r) and the composite errors y.
+"""
+
+from __future__ import annotations
+
+from ..common.fmi import ComponentSlave
+from ..common.parameters import Param, config_from, parameters_of
+from .common import CommonConfig
+from .fmu_base import ControllerSlave
+from .sami import AXES, SURFACES, AdaptationConfig, SAMIGains, SAMILaw
+
+GAIN_PREFIX = "sami_"
+"""Prefix of the error-dynamics gains (kh_*, lam_*, feedforward) among the FMU parameters."""
+
+CA_NAMES = tuple(f"Ca_{row}{col}" for row in AXES for col in AXES)
+"""Output names of the C_a elements, row-major."""
+
+
+class ControllerSAMI(ControllerSlave):
+    """SAMI rate control (seed 004): model inversion with adapted C_a, D, E; no fault detection."""
+
+    description = ("Structured adaptive model inversion (seed 004): u = pinv(B D)(psi - C_a A - B E) on the "
+                   "data file's rotational model, C_a, D, E adapted from the composite error; no identifier, "
+                   "no fault detection, no reset")
+    INPUTS = ("alpha", "h")
+    RESET_INPUT = False
+
+    def declare_parameters(self, table: dict[str, Param] | None = None) -> None:
+        if table is not None:
+            ComponentSlave.declare_parameters(self, table)
+            return
+        self.declare_parameters(parameters_of(SAMIGains, prefix=GAIN_PREFIX))
+        self.declare_parameters(parameters_of(AdaptationConfig))
+
+    def declare_outputs(self) -> None:
+        for name in SURFACES:
+            self.real(f"D_{name}", 1.0, "output", "1", f"adapted effectiveness D of {name} (u_applied = D u + E)")
+            self.real(f"E_{name}", 0.0, "output", "rad", f"adapted offset E of {name}")
+        for name in CA_NAMES:
+            self.real(name, 1.0 if name[3] == name[4] else 0.0, "output", "1",
+                      f"adapted gain matrix C_a, element {name[3:]} (true A = C_a A_est)")
+        for axis in AXES:
+            self.real(f"y_{axis}", 0.0, "output", "rad/s", f"composite error y = x + lambda s, axis {axis}")
+        self.boolean("sami_frozen", False, "output", "adaptation frozen this step (a surface command beyond a limit)")
+
+    def make_law(self, config: CommonConfig) -> SAMILaw:
+        gains = config_from(SAMIGains, self.__dict__, prefix=GAIN_PREFIX)
+        adaptation = config_from(AdaptationConfig, self.__dict__)
+        return SAMILaw(gains, adaptation, config)
+
+    def publish(self, law: SAMILaw) -> None:
+        a = law.adaptation
+        self.D_da, self.D_de, self.D_dr = a.D
+        self.E_da, self.E_de, self.E_dr = a.E
+        for name, value in zip(CA_NAMES, (c for row in a.C for c in row)):
+            setattr(self, name, value)
+        self.y_p, self.y_q, self.y_r = law.y
+        self.sami_frozen = a.frozen

@@ -1,0 +1,318 @@
+"""Fault-tolerant structured adaptive model inversion, SAMI (seed 004, Tandale).
+
+Direct adaptive counterpart of ANDI: no identifier, no fault detection, no reset. The
+actuator failure model of seed 004 eq. 1-2, u_applied = D u + E with D diagonal, covers the
+project's failures (hardover: D_aa = share, E_a = offset; loss of effectiveness: D = the
+factor; lock at an angle: D = 0, E = the angle).
+
+Structure (seed 004 eq. 5-6) on the rotational dynamics, with the model of every NDI law
+(``rotational.accel_terms`` on the data file's derivatives): sigma = int(w) dt, w = [p, q, r],
+
+    wdot = A(x) + B(x) (D u + E),    A_est = a(x), B_est = b(x) from ``citation().aero``.
+
+Reference model (eq. 8-9): w_r = the filtered commands (p_c, q_c, r_c) of ``RateLaw``, wdot_r
+their rates. Errors x = w - w_r (eq. 11), s = int(x) dt = -(RateLaw's integrators i). With
+A_h = -diag(kh) Hurwitz and lambda = diag(lam) (eq. 27), the composite error is
+
+    y = x + lambda s                                                  (eq. 27)
+    phi = lambda (A_h s - x)                                          (eq. 31)
+    psi = wdot_r + A_h x + phi = wdot_r + (kh + lam) e + kh lam i      (eq. 16)
+    u = pinv(B_est D) (psi - C_a A_est - B_est E)                     (eq. 20-21)
+
+(e = w_r - w, i = int(e): psi is exactly ``rotational.virtual_control`` with kp = kh + lam,
+ki = kh lam, so with C_a = I, D = I, E = 0 the law IS the model inversion of ANDI on the data
+file's derivatives). B_est is square and D is kept inside a positive band, so pinv(B_est D) =
+D^-1 B_est^-1. P solves A_h^T P + P A_h = -Q (eq. 35) with Q = I: P = diag(1 / (2 kh)).
+
+Update laws (eq. 39-41), with Gamma = W^-1:
+
+    Cdot_a = Gamma_C P y A_est^T,   Ddot_jj = Gamma_D,j (B_est^T P y)_j u_j,
+    Edot = Gamma_E B_est^T P y.
+
+Sign check against the Lyapunov derivative (done here because seed 004's eq. 24-26 are not
+consistent in the sign of the tildes): with the estimation errors C~ = C_a - C_a*,
+D~ = D - D*, E~ = E - E* (estimate minus truth) and u from eq. 22,
+
+    ydot = A_h y - C~ A_est - B_est D~ u - B_est E~,
+    V = y'P y + tr(C~' W1 C~) + tr(D~' W2 D~) + E~' W3 E~                (eq. 32)
+    Vdot = -y'Q y + 2 tr(C~' (W1 Cdot - P y A')) + 2 sum_j D~_jj (W2 Ddot_jj - (B'P y)_j u_j)
+           + 2 E~' (W3 Edot - B'P y),
+
+so the PLUS signs above make Vdot = -y'Q y <= 0 (the seed's eq. 39-41 as printed). Physical
+check: a hardover E_a* = 0.28 > 0 with Cl_da < 0 makes p fall behind p_c, so x_p < 0, y_p < 0,
+(B'P y)_a = b_pa P_p y_p > 0 (b_pa < 0): E_a grows toward 0.28.
+
+What the paper leaves out and a real implementation needs (``AdaptationConfig``): D_jj
+projected into [d_min, d_max] (never 0: the inverse exists), E_j inside the surface's
+position limits, every element of C_a - I within +-ca_bound, all adaptation frozen for a
+step after a step whose unlimited command exceeded a surface limit (the applied input then
+is not D u + E of the computed u), an optional dead zone on max|y_i|, and explicit Euler
+integration of the laws over the communication step. ``adapt = False`` is plain model
+inversion (the non-adaptive baseline).
+
+Adaptation gains are normalized per surface at the data file's trim condition: the E loop
+(y_i and E~_j) is a second-order system with natural frequency sqrt(Gamma_E,j sum_i P_i
+b_ij^2); ``wn_e`` sets it, Gamma_E,j = wn_e^2 / sum_i P_i b_ij^2. Gamma_D,j = Gamma_E,j /
+u_ref^2 (D adapts like E for a deflection of u_ref), Gamma_C = gamma_ca.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from ..common.aircraft import Aircraft
+from ..common.parameters import param
+from .andi import NDIGains
+from .common import CommonConfig, RateLaw, check_gain
+from .rotational import accel_terms, virtual_control
+
+AXES = ("p", "q", "r")
+"""Rows of A_est, B_est, C_a and y: roll, pitch, yaw."""
+SURFACES = ("da", "de", "dr")
+"""Columns of B_est and the entries of D and E (the rotational model's order)."""
+
+
+def split_pi_gains(kp: float, ki: float) -> tuple[float, float]:
+    """(kh, lam) with kh + lam = kp and kh lam = ki, kh >= lam: the two real poles of the
+    PI loop s^2 + kp s + ki on wdot = v. Raise ValueError if the poles are complex."""
+    disc = kp * kp - 4.0 * ki
+    if not (kp > 0.0 and ki > 0.0 and disc >= 0.0):
+        raise ValueError(f"kp = {kp!r}, ki = {ki!r}: need kp > 0, ki > 0 and kp^2 >= 4 ki (real poles)")
+    root = math.sqrt(disc)
+    return 0.5 * (kp + root), 0.5 * (kp - root)
+
+
+def _from_ndi(axis: str, which: int) -> float:
+    g = NDIGains()
+    return split_pi_gains(getattr(g, f"kp_{axis}"), getattr(g, f"ki_{axis}"))[which]
+
+
+@dataclass
+class SAMIGains:
+    """Error dynamics: A_h = -diag(kh_*) [1/s], lambda = diag(lam_*) [1/s] (eq. 27). Defaults:
+    the poles of ANDI's tuned PI loops (kh + lam = kp, kh lam = ki), the faster one in A_h."""
+
+    kh_p: float = param(default_factory=lambda: _from_ndi("p", 0), unit="1/s",
+                        text="roll: -A_h, decay rate of the composite error y")
+    lam_p: float = param(default_factory=lambda: _from_ndi("p", 1), unit="1/s",
+                         text="roll: lambda, weight of the integrated rate error in y")
+    kh_q: float = param(default_factory=lambda: _from_ndi("q", 0), unit="1/s", text="pitch: -A_h")
+    lam_q: float = param(default_factory=lambda: _from_ndi("q", 1), unit="1/s", text="pitch: lambda")
+    kh_r: float = param(default_factory=lambda: _from_ndi("r", 0), unit="1/s", text="yaw: -A_h")
+    lam_r: float = param(default_factory=lambda: _from_ndi("r", 1), unit="1/s", text="yaw: lambda")
+    feedforward: bool = param(True, text="add the command filter's derivative to psi (wdot_r, model following)")
+
+    def check(self) -> None:
+        """Raise ValueError naming the first invalid gain (all must be > 0)."""
+        for axis in AXES:
+            check_gain(f"kh_{axis}", getattr(self, f"kh_{axis}"), sign=1)
+            check_gain(f"lam_{axis}", getattr(self, f"lam_{axis}"), sign=1)
+
+    def ndi(self) -> NDIGains:
+        """The equivalent NDI loop gains: kp = kh + lam, ki = kh lam (psi of eq. 16)."""
+        return NDIGains(kp_p=self.kh_p + self.lam_p, ki_p=self.kh_p * self.lam_p,
+                        kp_q=self.kh_q + self.lam_q, ki_q=self.kh_q * self.lam_q,
+                        kp_r=self.kh_r + self.lam_r, ki_r=self.kh_r * self.lam_r,
+                        feedforward=self.feedforward)
+
+
+@dataclass
+class AdaptationConfig:
+    """Update laws (eq. 39-41), their gains and the rules the paper omits."""
+
+    adapt: bool = param(True, text="adapt C_a, D, E (false: plain model inversion, the baseline)")
+    wn_e: float = param(14.0, unit="rad/s", text="natural frequency of the E adaptation loop at trim")
+    u_ref: float = param(0.2, unit="rad", text="deflection at which D adapts as fast as E")
+    gamma_ca: float = param(0.2, unit="1", text="adaptation gain of C_a (W1^-1)")
+    q_p: float = param(1.0, unit="1", text="Lyapunov weight Q of the roll composite error (eq. 35)")
+    q_q: float = param(1.0, unit="1", text="Lyapunov weight Q of the pitch composite error")
+    q_r: float = param(0.1, unit="1", text="Lyapunov weight Q of the yaw composite error")
+    d_min: float = param(0.2, unit="1", text="projection: smallest D_jj")
+    d_max: float = param(1.5, unit="1", text="projection: largest D_jj")
+    ca_bound: float = param(0.5, unit="1", text="projection: largest |C_a - I| per element")
+    freeze_on_saturation: bool = param(False, text="freeze adaptation for a step after a command beyond a "
+                                       "surface limit")
+    hedge_saturation: bool = param(True, text="remove from y the error that the clipped part of the command "
+                                   "causes (modified tracking error; the alternative to freezing)")
+    servo_regressor: bool = param(True, text="D's regressor u passes the data file's servo lag (the "
+                                  "position the surface has, not the command)")
+    dead_zone: float = param(0.07, unit="rad/s",
+                             text="dead zone of the roll and pitch composite errors: y_p, y_q enter the update "
+                             "laws shrunk toward 0 by this much")
+    dead_zone_r: float = param(0.26, unit="rad/s", text="dead zone of the yaw composite error y_r")
+
+    def check(self) -> None:
+        """Raise ValueError naming the first invalid field and its value."""
+        for name in ("wn_e", "u_ref", "d_min", "q_p", "q_q", "q_r"):
+            check_gain(name, getattr(self, name), sign=1)
+        for name in ("gamma_ca", "ca_bound", "dead_zone", "dead_zone_r"):
+            value = getattr(self, name)
+            check_gain(name, value)
+            if value < 0.0:
+                raise ValueError(f"{name} = {value!r}: must be >= 0")
+        check_gain("d_max", self.d_max)
+        if not (self.d_min <= 1.0 <= self.d_max):
+            raise ValueError(f"d_min = {self.d_min!r}, d_max = {self.d_max!r}: the band must contain 1")
+
+
+def solve3(m: list[list[float]], v: list[float]) -> list[float]:
+    """x with m x = v for a 3x3 matrix (Cramer's rule); NaN entries if m is singular."""
+    (a, b, c), (d, e, f), (g, h, i) = m
+    co0, co1, co2 = e * i - f * h, f * g - d * i, d * h - e * g
+    det = a * co0 + b * co1 + c * co2
+    if det == 0.0:
+        return [math.nan] * 3
+    x0, x1, x2 = v
+    return [(x0 * co0 + x1 * (c * h - b * i) + x2 * (b * f - c * e)) / det,
+            (x0 * co1 + x1 * (a * i - c * g) + x2 * (c * d - a * f)) / det,
+            (x0 * co2 + x1 * (b * g - a * h) + x2 * (a * e - b * d)) / det]
+
+
+class Adaptation:
+    """The adapted parameters C_a (3x3), D (diagonal, as a list) and E with their update
+    laws and projections (see the module text). Rows p, q, r; surfaces da, de, dr."""
+
+    def __init__(self, config: AdaptationConfig, kh: tuple[float, float, float],
+                 b_trim: list[list[float]], limits: dict[str, tuple[float, float]]) -> None:
+        self.config = config
+        p0 = [1.0 / (2.0 * k) for k in kh]                         # eq. 35 with Q = I
+        q = (config.q_p, config.q_q, config.q_r)
+        self.P = [qi * pi for qi, pi in zip(q, p0)]                 # eq. 35 with Q = diag(q)
+        self.gamma_e = []
+        for j in range(3):
+            norm = sum(p0[i] * b_trim[i][j] ** 2 for i in range(3))
+            self.gamma_e.append(config.wn_e ** 2 / norm)
+        self.gamma_d = [g / config.u_ref ** 2 for g in self.gamma_e]
+        self.e_limits = [limits[name] for name in SURFACES]
+        self.C = [[1.0 if i == k else 0.0 for k in range(3)] for i in range(3)]
+        self.D = [1.0, 1.0, 1.0]
+        self.E = [0.0, 0.0, 0.0]
+        self.frozen = False
+
+    def update(self, y: list[float], a: list[float], b: list[list[float]], u: list[float],
+               h: float) -> None:
+        """One explicit-Euler step h [s] of eq. 39-41 with the projections; ``u`` is the
+        (limited) command [da, de, dr] in force over the step, a and b the model terms."""
+        cfg = self.config
+        if self.frozen:
+            return
+        y = [v - dz if v > dz else v + dz if v < -dz else 0.0
+             for v, dz in zip(y, (cfg.dead_zone, cfg.dead_zone, cfg.dead_zone_r))]
+        if y[0] == 0.0 and y[1] == 0.0 and y[2] == 0.0:
+            return
+        Py = [self.P[i] * y[i] for i in range(3)]
+        BtPy = [sum(b[i][j] * Py[i] for i in range(3)) for j in range(3)]
+        bound = cfg.ca_bound
+        gc = cfg.gamma_ca * h
+        for i in range(3):
+            row = self.C[i]
+            for k in range(3):
+                one = 1.0 if i == k else 0.0
+                c = row[k] + gc * Py[i] * a[k]
+                row[k] = one - bound if c < one - bound else one + bound if c > one + bound else c
+        for j in range(3):
+            d = self.D[j] + h * self.gamma_d[j] * BtPy[j] * u[j]
+            self.D[j] = cfg.d_min if d < cfg.d_min else cfg.d_max if d > cfg.d_max else d
+            lo, hi = self.e_limits[j]
+            e = self.E[j] + h * self.gamma_e[j] * BtPy[j]
+            self.E[j] = lo if e < lo else hi if e > hi else e
+
+    def command(self, psi: list[float], a: list[float], b: list[list[float]]) -> list[float]:
+        """u = pinv(B D) (psi - C_a A - B E) = D^-1 (B^-1 (psi - C_a A) - E)  (eq. 20-21),
+        [da, de, dr] [rad], unlimited."""
+        rhs = [psi[i] - sum(self.C[i][k] * a[k] for k in range(3)) for i in range(3)]
+        z = solve3(b, rhs)
+        return [(z[j] - self.E[j]) / self.D[j] for j in range(3)]
+
+
+class SAMILaw(RateLaw):
+    """SAMI rate control (seed 004) on the data file's model; reads pilot commands and the
+    airframe's states only (``reads_reset`` is False: no reset input)."""
+
+    name = "SAMI"
+    reads_reset = False
+
+    def __init__(self, gains: SAMIGains | None = None, adaptation: AdaptationConfig | None = None,
+                 config: CommonConfig | None = None, aircraft: Aircraft | None = None) -> None:
+        super().__init__(config, aircraft)
+        self.gains = gains or SAMIGains()
+        self.gains.check()
+        self.adapt_config = adaptation or AdaptationConfig()
+        self.adapt_config.check()
+        self._ndi = self.gains.ndi()
+        self.lam = (self.gains.lam_p, self.gains.lam_q, self.gains.lam_r)
+        ac = self.aircraft
+        self.model = dict(ac.aero)
+        _, b_trim = accel_terms(self.model, ac, ac.trim_airspeed, 0.0, 0.0, 0.0, 0.0, 0.0, ac.trim_altitude)
+        kh = (self.gains.kh_p, self.gains.kh_q, self.gains.kh_r)
+        self.adaptation = Adaptation(self.adapt_config, kh, b_trim, ac.limits)
+        self.y = [0.0, 0.0, 0.0]
+        self._unlimited = [0.0, 0.0, 0.0]
+        self.u_servo = [0.0, 0.0, 0.0]
+        self.y_known = [0.0, 0.0, 0.0]
+        self._w_r_prev: tuple[float, float, float] | None = None
+        self.kh = (self.gains.kh_p, self.gains.kh_q, self.gains.kh_r)
+        self._cmd = (0.0, 0.0, 0.0)
+
+    def start(self, s) -> None:
+        super().start(s)
+        self._cmd = (self.de, self.da, self.dr)
+        self._unlimited = [self.da, self.de, self.dr]
+        self.u_servo = [self.da, self.de, self.dr]
+
+    def _saturated(self) -> bool:
+        """True if last step's unlimited command [da, de, dr] exceeded a position limit."""
+        for u, (lo, hi) in zip(self._unlimited, (self.da_lim, self.de_lim, self.dr_lim)):
+            if u < lo or u > hi:
+                return True
+        return False
+
+    def _known_forcing(self, b: list[list[float]], u_lim: list[float], h: float) -> None:
+        """Step y_k' = A_h y_k + f over h [s] (exact for f constant over the step): the part of
+        y that known signals force, which the update laws must not see. f = B_est D (u_lim -
+        u_cal) with ``hedge_saturation`` (the clipped part of the command) minus the reference
+        rates psi leaves out (the yaw command's rate r_c' always, p_c', q_c' without
+        feedforward), from the difference of the commands over the step."""
+        if self.adapt_config.hedge_saturation:
+            D = self.adaptation.D
+            du = [D[j] * (u_lim[j] - self._unlimited[j]) for j in range(3)]
+        else:
+            du = [0.0, 0.0, 0.0]
+        w_r = (self.p_c, self.q_c, self.r_c)
+        if self._w_r_prev is None:
+            self._w_r_prev = w_r
+        missing = [0.0 if self.gains.feedforward else 1.0] * 2 + [1.0]
+        for i in range(3):
+            f = math.exp(-self.kh[i] * h)
+            drive = sum(b[i][j] * du[j] for j in range(3)) - missing[i] * (w_r[i] - self._w_r_prev[i]) / h
+            self.y_known[i] = f * self.y_known[i] + (1.0 - f) / self.kh[i] * drive
+        self._w_r_prev = w_r
+
+    def _surfaces(self, s, t: float, h: float, e_p: float, e_q: float,
+                  e_r: float) -> tuple[float, float, float]:
+        a, b = accel_terms(self.model, self.aircraft, s.V, s.alpha, s.beta, s.p, s.q, s.r, s.h)
+        lam = self.lam
+        # y = x + lambda s with x = -e, s = -i (eq. 27)
+        y = self.y = [-(e_p + lam[0] * self.i_p), -(e_q + lam[1] * self.i_q), -(e_r + lam[2] * self.i_r)]
+        adaptation = self.adaptation
+        cfg = self.adapt_config
+        if cfg.adapt:
+            u = [self.da, self.de, self.dr]
+            self._known_forcing(b, u, h)
+            y = [y[i] - self.y_known[i] for i in range(3)]
+            adaptation.frozen = cfg.freeze_on_saturation and self._saturated()
+            if cfg.servo_regressor:
+                g = 1.0 - math.exp(-self.aircraft.bandwidth * h)
+                us = self.u_servo
+                u = self.u_servo = [us[j] + g * (u[j] - us[j]) for j in range(3)]
+            adaptation.update(y, a, b, u, h)
+        psi = virtual_control(self._ndi, e_p, e_q, e_r, self.i_p, self.i_q, self.i_r,
+                              self.pdot_c, self.qdot_c)
+        u = adaptation.command(list(psi), a, b)
+        if not all(abs(v) < math.inf for v in u):
+            return self._cmd
+        self._unlimited = u
+        self._cmd = (u[1], u[0], u[2])
+        return self._cmd
+
