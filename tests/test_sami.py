@@ -1,0 +1,262 @@
+"""SAMI (seed 004): the law's algebra, the adaptation on a plant with known D and E, the
+closed-loop checks on the harness (Jacobi coupling, 13 rad/s servo, seed 000 hardover) and
+one validation flight through the master.
+
+Checks of the SAMI issue that the law does not meet are marked ``xfail(strict=True)`` with
+the number measured (they fail loudly as XPASS once they are met); the thresholds are the
+issue's, not loosened.
+"""
+
+from __future__ import annotations
+
+import math
+
+import closed_loop_harness as H
+import numpy as np
+import pytest
+from ftfc_fmus.common.aircraft import citation
+from ftfc_fmus.controller.andi import ANDILaw, NDIGains
+from ftfc_fmus.controller.common import CommonConfig, ControllerInputs
+from ftfc_fmus.controller.indi import INDILaw
+from ftfc_fmus.controller.pi import PILaw
+from ftfc_fmus.controller.rotational import accel_terms
+from ftfc_fmus.controller.sami import AdaptationConfig, SAMIGains, SAMILaw, solve3, split_pi_gains
+
+DEG = math.pi / 180.0
+AC = citation()
+STOP = 120.0
+
+
+class Recorder:
+    """Wraps a SAMI law: records D, E and C_a after every step (for the bounds checks)."""
+
+    def __init__(self, law: SAMILaw) -> None:
+        self.law = law
+        self.rows: list[list[float]] = []
+
+    def step(self, s, t: float, h: float):
+        out = self.law.step(s, t, h)
+        a = self.law.adaptation
+        self.rows.append([*a.D, *a.E, *(c for row in a.C for c in row)])
+        return out
+
+    def history(self) -> np.ndarray:
+        return np.array(self.rows)
+
+
+def validation_setup(**failure) -> H.Setup:
+    pilot = H.bank_pilot(H.VALIDATION_SCHEDULE, excitation=H.VALIDATION_EXCITATION)
+    return H.Setup(pilot, STOP, H.FAILURE_TIME, **failure)
+
+
+def fly_sami(adaptation: AdaptationConfig | None = None, **failure) -> tuple[H.Flight, np.ndarray]:
+    rec = Recorder(SAMILaw(adaptation=adaptation))
+    return H.fly(rec, validation_setup(**failure)), rec.history()
+
+
+def after_rms(f: H.Flight) -> float:
+    return f.rms("e_p", H.FAILURE_TIME, H.FAILURE_TIME + 60.0)
+
+
+def bank_excursion(f: H.Flight) -> float:
+    m = f.window(H.FAILURE_TIME, H.FAILURE_TIME + 10.0)
+    return float(np.max(np.abs(f["phi"][m] - f["phi"][m][0])))
+
+
+def assert_bounded(hist: np.ndarray, cfg: AdaptationConfig) -> None:
+    assert np.all(np.isfinite(hist))
+    D, E, C = hist[:, 0:3], hist[:, 3:6], hist[:, 6:15]
+    assert np.all((D >= cfg.d_min) & (D <= cfg.d_max))
+    for j, name in enumerate(("da", "de", "dr")):
+        lo, hi = AC.limits[name]
+        assert np.all((E[:, j] >= lo) & (E[:, j] <= hi))
+    eye = np.eye(3).ravel()
+    assert np.all(np.abs(C - eye) <= cfg.ca_bound + 1e-12)
+
+
+# ---------------------------------------------------------------- the law's algebra
+def test_gains_are_the_poles_of_the_andi_loops():
+    """kh + lam = kp and kh lam = ki for every axis: psi (eq. 16) is ANDI's virtual control."""
+    g, ndi = SAMIGains(), NDIGains()
+    eq = g.ndi()
+    for axis in ("p", "q", "r"):
+        assert getattr(eq, f"kp_{axis}") == pytest.approx(getattr(ndi, f"kp_{axis}"), rel=1e-12)
+        assert getattr(eq, f"ki_{axis}") == pytest.approx(getattr(ndi, f"ki_{axis}"), rel=1e-12)
+        assert getattr(g, f"kh_{axis}") > getattr(g, f"lam_{axis}") > 0.0
+    with pytest.raises(ValueError, match="real poles"):
+        split_pi_gains(2.0, 4.0)
+
+
+def test_solve3_matches_numpy():
+    rng = np.random.default_rng(4)
+    m = rng.normal(size=(3, 3))
+    v = rng.normal(size=3)
+    assert np.allclose(solve3(m.tolist(), v.tolist()), np.linalg.solve(m, v), rtol=1e-12, atol=1e-12)
+
+
+def test_without_adaptation_sami_is_andi_on_the_data_file():
+    """With C_a = I, D = I, E = 0 the inversion is ANDI's on the truth estimates (same model
+    through rotational.accel_terms; ANDI's guard does not act on the data file's values)."""
+    s = ControllerInputs(p=0.05, q=-0.02, r=0.03, beta=0.02, alpha=0.06, V=95.0, h=1500.0,
+                         p_ref=0.1, q_ref=0.05, de_trim=-0.02)
+    for name, value in H.truth_estimates().items():
+        setattr(s, name, value)
+    cfg = CommonConfig(tau_cmd=0.0, tau_beta=0.0)
+    sami = SAMILaw(adaptation=AdaptationConfig(adapt=False), config=cfg)
+    andi = ANDILaw(config=cfg)
+    andi.engage(0.0)
+    sami.start(s)
+    andi.start(s)
+    u_sami = sami.step(s, 0.0, 0.01)
+    u_andi = andi.step(s, 0.0, 0.01)
+    assert np.allclose(u_sami, u_andi, rtol=1e-9, atol=1e-12)
+
+
+def test_bad_parameters_are_named():
+    with pytest.raises(ValueError, match="d_min"):
+        AdaptationConfig(d_min=1.2).check()
+    with pytest.raises(ValueError, match="kh_q"):
+        SAMIGains(kh_q=-1.0).check()
+
+
+# ---------------------------------------------------------------- adaptation, known plant
+def fly_known_plant(D: tuple[float, float, float], E: tuple[float, float, float], T: float) -> SAMILaw:
+    """Rotational plant wdot = a(x) + b(x) (D u + E) from the data file (so C_a* = I), no
+    servo and no delay, at fixed V, alpha, beta = 0; multi-sine commands on p, q and beta
+    (the sideslip loop makes the yaw-rate command). Returns the law after T seconds."""
+    h = 0.01
+    cfg = AdaptationConfig(dead_zone=0.0, dead_zone_r=0.0, servo_regressor=False, hedge_saturation=False,
+                           wn_e=5.0, u_ref=0.03)
+    law = SAMILaw(adaptation=cfg, config=CommonConfig(turn_coordination=False))
+    s = ControllerInputs(alpha=0.05)
+    a, b = accel_terms(AC.aero, AC, s.V, s.alpha, 0.0, 0.0, 0.0, 0.0, s.h)
+    s.de_trim = (-a[1] / b[1][1] - E[1]) / D[1]
+    w = [0.0, 0.0, 0.0]
+    for k in range(int(round(T / h))):
+        t = k * h
+        s.p_ref = 0.2 * math.sin(1.3 * t) + 0.1 * math.sin(3.1 * t)
+        s.q_ref = 0.08 * math.sin(0.9 * t) + 0.05 * math.sin(2.3 * t)
+        s.beta_ref = 0.05 * math.sin(0.7 * t) + 0.03 * math.sin(1.9 * t)
+        s.p, s.q, s.r = w
+        de, da, dr = law.step(s, t, h)
+        u = (da, de, dr)
+        a, b = accel_terms(AC.aero, AC, s.V, s.alpha, 0.0, *w, s.h)
+        applied = [D[j] * u[j] + E[j] for j in range(3)]
+        w = [w[i] + h * (a[i] + sum(b[i][j] * applied[j] for j in range(3))) for i in range(3)]
+    return law
+
+
+def test_d_and_e_converge_on_a_plant_with_known_failure():
+    """Persistent excitation, D* = (0.6, 0.9, 0.8), E* = (0.05, -0.01, 0.02) rad: after 200 s
+    D within 4 % and E within 0.002 rad of the truth (from errors of 0.4 and 0.05 rad)."""
+    D, E = (0.6, 0.9, 0.8), (0.05, -0.01, 0.02)
+    a = fly_known_plant(D, E, 200.0).adaptation
+    for j in range(3):
+        assert abs(a.D[j] - D[j]) < 0.04 * D[j], f"D[{j}] = {a.D[j]:.4f}, truth {D[j]}"
+        assert abs(a.E[j] - E[j]) < 0.002, f"E[{j}] = {a.E[j]:.4f}, truth {E[j]}"
+
+
+# ---------------------------------------------------------------- closed loop (harness)
+def test_trimmed_start_has_no_transient_and_no_adaptation():
+    """20 s hands-off from trim, with and without the dead zone: D, E, C_a move < 1e-6 and
+    the surfaces stay at trim."""
+    for cfg in (AdaptationConfig(), AdaptationConfig(dead_zone=0.0, dead_zone_r=0.0)):
+        rec = Recorder(SAMILaw(adaptation=cfg))
+        f = H.fly(rec, H.Setup(lambda t, x, y: (0.0, 0.0, 0.0), 20.0))
+        hist = rec.history()
+        assert np.max(np.abs(hist - hist[0])) < 1e-6
+        assert f.peak("p", 0.0, 20.0) < 1e-3 * DEG
+        assert np.max(np.abs(f["de_cmd"] - f["de_cmd"][0])) < 1e-4 * DEG
+
+
+@pytest.fixture(scope="module")
+def hardover():
+    """The harness validation flight with the seed 000 hardover for SAMI, SAMI without
+    adaptation, PI, ANDI and INDI."""
+    flights = {"SAMI": fly_sami(), "off": fly_sami(AdaptationConfig(adapt=False))}
+    for name, law in (("PI", PILaw()), ("ANDI", ANDILaw()), ("INDI", INDILaw())):
+        flights[name] = (H.fly(law, validation_setup()), None)
+    return flights
+
+
+def test_hardover_before_failure_and_bounds(hardover):
+    f, hist = hardover["SAMI"]
+    andi = hardover["ANDI"][0]
+    assert f.rms("e_p", 0.0, H.FAILURE_TIME) <= 1.2 * andi.rms("e_p", 0.0, H.FAILURE_TIME)
+    assert np.all(np.isfinite(f["p"])) and np.all(np.isfinite(f["da_cmd"]))
+    assert_bounded(hist, AdaptationConfig())
+    # the adaptation found a failure nobody told it about: aileron effectiveness down, offset up
+    i_after = int(round((H.FAILURE_TIME + 30.0) / H.H))
+    assert hist[i_after, 0] < 0.9 and hist[i_after, 3] > 0.1
+
+
+def test_no_failure_parameters_drift_less_than_5_percent():
+    """The harness validation pattern without the failure, 300 s: D, C_a within 5 % of their
+    start, E within 5 % of the aileron's travel, with the default dead zone and without it."""
+    pilot = H.bank_pilot(H.VALIDATION_SCHEDULE, excitation=H.VALIDATION_EXCITATION)
+    rec = Recorder(SAMILaw())
+    f = H.fly(rec, H.Setup(pilot, 300.0))
+    hist = rec.history()
+    assert np.all(np.isfinite(f["p"]))
+    assert np.max(np.abs(hist[:, 0:3] - 1.0)) < 0.05
+    assert np.max(np.abs(hist[:, 3:6])) < 0.05 * AC.limits["da"][1]
+    assert np.max(np.abs(hist[:, 6:15] - np.eye(3).ravel())) < 0.05
+
+
+def test_hardover_beats_its_own_baseline(hardover):
+    assert after_rms(hardover["SAMI"][0]) <= 0.7 * after_rms(hardover["off"][0])
+
+
+@pytest.mark.xfail(strict=True, reason="not met: harness 2.31 deg/s = 0.56 x PI's 4.12 (target 0.5 x)")
+def test_hardover_half_of_pi(hardover):
+    assert after_rms(hardover["SAMI"][0]) <= 0.5 * after_rms(hardover["PI"][0])
+
+
+@pytest.mark.xfail(strict=True, reason="not met: harness bank excursion 11.7 deg against INDI's 8.4 deg")
+def test_hardover_bank_excursion_at_most_indi(hardover):
+    assert bank_excursion(hardover["SAMI"][0]) <= bank_excursion(hardover["INDI"][0])
+
+
+@pytest.mark.parametrize("offset, share", [(0.0, 0.5), (2.5 * DEG, 0.5)], ids=["LoE 0.5", "half-lock +5 deg"])
+def test_milder_failures_no_worse_than_the_hardover(hardover, offset, share):
+    f, hist = fly_sami(offset=offset, share=share)
+    assert after_rms(f) <= after_rms(hardover["SAMI"][0])
+    assert bank_excursion(f) <= bank_excursion(hardover["SAMI"][0])
+    assert_bounded(hist, AdaptationConfig())
+
+
+def test_offset_that_saturates_the_good_surface_stays_bounded():
+    """Offset 0.5 rad at half effectiveness: holding the wings level needs da = -1 rad, beyond
+    the -0.65 rad limit. No NaN, parameters inside their bounds."""
+    f, hist = fly_sami(offset=0.5, share=0.5)
+    assert np.all(np.isfinite(f["p"])) and np.all(np.isfinite(f["da_cmd"]))
+    assert np.min(f["da_cmd"]) <= AC.limits["da"][0] + 1e-12        # it did saturate
+    assert_bounded(hist, AdaptationConfig())
+
+
+# ---------------------------------------------------------------- through the master
+@pytest.fixture(scope="module")
+def master_run(root, fmu_dir):
+    from ftfc.run import run_scenario
+
+    return run_scenario(root / "scenarios" / "validation.toml", controller="SAMI", out=None, fmu_dir=fmu_dir,
+                        plots=False, build=False)
+
+
+def test_validation_through_the_master(master_run):
+    """scenarios/validation.toml with --controller SAMI: no reset input is connected, the
+    parameters stay exactly at their start before the failure (dead zone) and inside their
+    bounds after it, the adaptation moves D_da and E_da the right way, no NaN."""
+    r = master_run.results
+    t = r.time
+    tf = master_run.summary["metrics"]["failure_time"]
+    cfg = AdaptationConfig()
+    before, after = t < tf, t >= tf
+    for name in ("da", "de", "dr"):
+        D, E = r[f"controller.D_{name}"], r[f"controller.E_{name}"]
+        assert np.all(np.isfinite(D)) and np.all(np.isfinite(E))
+        assert np.all(D[before] == 1.0) and np.all(E[before] == 0.0)
+        assert np.all((D >= cfg.d_min) & (D <= cfg.d_max))
+    assert np.min(r["controller.D_da"][after]) < 0.9
+    assert np.max(r["controller.E_da"][after]) > 0.1
+    assert np.all(np.isfinite(r["airframe.p"]))
