@@ -191,8 +191,8 @@ def test_hardover_before_failure_and_bounds(hardover):
 
 
 def test_no_failure_parameters_drift_less_than_5_percent():
-    """The harness validation pattern without the failure, 300 s: D, C_a within 5 % of their
-    start, E within 5 % of the aileron's travel, with the default dead zone and without it."""
+    """The harness validation pattern without the failure, 300 s, default configuration: D,
+    C_a within 5 % of their start, E within 5 % of the aileron's travel."""
     pilot = H.bank_pilot(H.VALIDATION_SCHEDULE, excitation=H.VALIDATION_EXCITATION)
     rec = Recorder(SAMILaw())
     f = H.fly(rec, H.Setup(pilot, 300.0))
