@@ -243,10 +243,20 @@ def master_run(root, fmu_dir):
                         plots=False, build=False)
 
 
+def test_fmu_has_no_reset_and_no_estimate_inputs(fmu_dir):
+    from fmpy import read_model_description
+    from ftfc_fmus.common.contract import ESTIMATES
+
+    md = read_model_description(str(fmu_dir / "ControllerSAMI.fmu"), validate=False)
+    inputs = {v.name for v in md.modelVariables if v.causality == "input"}
+    assert "reset" not in inputs and not inputs & set(ESTIMATES)
+    assert {"p_ref", "q_ref", "beta_ref", "p", "q", "r", "alpha", "beta", "h"} <= inputs
+
+
 def test_validation_through_the_master(master_run):
-    """scenarios/validation.toml with --controller SAMI: no reset input is connected, the
-    parameters stay exactly at their start before the failure (dead zone) and inside their
-    bounds after it, the adaptation moves D_da and E_da the right way, no NaN."""
+    """scenarios/validation.toml with --controller SAMI: the parameters stay exactly at their
+    start before the failure (dead zone) and inside their bounds after it, the adaptation
+    moves D_da and E_da the right way, no NaN."""
     r = master_run.results
     t = r.time
     tf = master_run.summary["metrics"]["failure_time"]

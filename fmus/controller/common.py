@@ -5,7 +5,8 @@
   tests and harnesses, the pythonfmu adapter itself inside an FMU (whose variables carry the
   same names), so no copying happens on the 30 000 steps of a flight.
 - ``CommonConfig``: command-filter time constants, sideslip outer loop, turn coordination.
-- ``RateLaw``: the frame of every law. Each step it detects a rising edge of ``reset``,
+- ``RateLaw``: the frame of every law. Each step it detects a rising edge of ``reset`` (laws
+  with ``reads_reset`` False have no reset input),
   filters the pilot commands (first order, ``tau_cmd`` and ``tau_beta``), closes the sideslip
   loop on top of the yaw-rate loop (with the turn-coordination yaw rate and the filtered
   sideslip command's rate as feedforward), asks the subclass for the

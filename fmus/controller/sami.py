@@ -44,11 +44,15 @@ check: a hardover E_a* = 0.28 > 0 with Cl_da < 0 makes p fall behind p_c, so x_p
 
 What the paper leaves out and a real implementation needs (``AdaptationConfig``): D_jj
 projected into [d_min, d_max] (never 0: the inverse exists), E_j inside the surface's
-position limits, every element of C_a - I within +-ca_bound, all adaptation frozen for a
-step after a step whose unlimited command exceeded a surface limit (the applied input then
-is not D u + E of the computed u), an optional dead zone on max|y_i|, and explicit Euler
-integration of the laws over the communication step. ``adapt = False`` is plain model
-inversion (the non-adaptive baseline).
+position limits, every element of C_a - I within +-ca_bound; saturation handled either by
+hedging (default: the error y_h' = A_h y_h + B_est D (u_lim - u_cal) that the clipped part of
+the command causes is removed from y before the update laws) or by freezing all adaptation
+for a step after a command beyond a limit; the known forcing of y by the reference rate psi
+leaves out (the yaw command's rate r_c', which ANDI's yaw loop has no feedforward of)
+removed the same way; dead zones on y (roll/pitch and yaw separately: y_i enters the laws
+shrunk toward 0); D's regressor through the data file's servo lag; explicit Euler
+integration over the communication step. ``adapt = False`` is plain model inversion (the
+non-adaptive baseline). docs/controllers.md has the tuning and the results.
 
 Adaptation gains are normalized per surface at the data file's trim condition: the E loop
 (y_i and E~_j) is a second-order system with natural frequency sqrt(Gamma_E,j sum_i P_i
