@@ -6,9 +6,10 @@
 With ``--ref REV`` the script checks REV out into a temporary git worktree, installs it into
 a venv of its own there, runs its default campaign, then runs this tree's; with
 ``--ref-dir``/``--new-dir`` it compares two campaign folders made before. It compares every
-run's metrics (metrics.json) and the monitor study's scores (campaign.json) value by value,
-exactly (==), the coupling study's runs included, and prints each difference; exit status 1 if there is one. Runs present in
-only one of the two (a controller added since) are listed, not counted as differences.
+run's metrics (metrics.json, and the coupling study's runs in campaign.json) and the monitor
+study's scores value by value, exactly (==), and prints each difference; exit status 1 if
+there is one. Runs present in only one of the two (a controller added since) are listed, not
+counted as differences.
 """
 
 from __future__ import annotations

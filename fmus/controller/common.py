@@ -5,7 +5,8 @@
   tests and harnesses, the pythonfmu adapter itself inside an FMU (whose variables carry the
   same names), so no copying happens on the 30 000 steps of a flight.
 - ``CommonConfig``: command-filter time constants, sideslip outer loop, turn coordination.
-- ``RateLaw``: the frame of every law. Each step it detects a rising edge of ``reset``,
+- ``RateLaw``: the frame of every law. Each step it detects a rising edge of ``reset`` (laws
+  with ``reads_reset`` False have no reset input),
   filters the pilot commands (first order, ``tau_cmd`` and ``tau_beta``), closes the sideslip
   loop on top of the yaw-rate loop (with the turn-coordination yaw rate and the filtered
   sideslip command's rate as feedforward), asks the subclass for the
@@ -117,6 +118,8 @@ class RateLaw:
     """
 
     name = "rate law"
+    #: False for a law without a ``reset`` input (its inputs need no ``reset`` attribute)
+    reads_reset = True
     #: sign of d(surface)/d(integrator) per channel, used by the anti-windup logic
     _int_sign = (-1.0, -1.0, -1.0)
 
@@ -150,7 +153,7 @@ class RateLaw:
         trim (elevator de_trim, aileron and rudder 0): a trimmed start has no transient."""
         self.p_c, self.q_c, self.beta_c = s.p_ref, s.q_ref, s.beta_ref
         self.pdot_c = self.qdot_c = self.betadot_c = 0.0
-        self._reset_prev = bool(s.reset)
+        self._reset_prev = bool(s.reset) if self.reads_reset else False
         self.de, self.da, self.dr = s.de_trim, 0.0, 0.0
         self.started = True
 
@@ -159,10 +162,11 @@ class RateLaw:
         """Commands (de, da, dr) [rad] from inputs ``s`` at time t [s], for the step h [s]."""
         if not self.started:
             self.start(s)
-        reset = s.reset
-        if reset and not self._reset_prev:
-            self.reset_integrators()
-        self._reset_prev = reset
+        if self.reads_reset:
+            reset = s.reset
+            if reset and not self._reset_prev:
+                self.reset_integrators()
+            self._reset_prev = reset
         cfg = self.config
         if h != self._h:
             self._h = h

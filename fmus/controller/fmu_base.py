@@ -46,12 +46,15 @@ def default_trim_elevator() -> float:
 class ControllerSlave(ComponentSlave):
     """Shared declarations and life cycle of the controller FMUs.
 
-    Subclasses set ``INPUTS`` (extra contract inputs beyond ``COMMON_INPUTS``), return their
-    own parameters as one table in ``law_parameters`` (``parameters_of`` of their config
-    dataclasses) and build their law from them in ``make_law`` (``config_from``).
+    Subclasses set ``INPUTS`` (extra contract inputs beyond ``COMMON_INPUTS``; ``RESET_INPUT``
+    False leaves ``reset`` out), return their own parameters as one table in
+    ``law_parameters`` (``parameters_of`` of their config dataclasses) and build their law
+    from them in ``make_law`` (``config_from``).
     """
 
     INPUTS: tuple[str, ...] = ()
+    #: False for a law without a ``reset`` input (``RateLaw.reads_reset``)
+    RESET_INPUT = True
     author = "ftfc"
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
@@ -65,7 +68,8 @@ class ControllerSlave(ComponentSlave):
         self.declare_parameters(parameters_of(CommonConfig))
         self.declare_parameters(self.law_parameters())
         de0 = default_trim_elevator()
-        for name in COMMON_INPUTS + self.INPUTS:
+        common = COMMON_INPUTS if self.RESET_INPUT else tuple(n for n in COMMON_INPUTS if n != "reset")
+        for name in common + self.INPUTS:
             start: float | bool = citation().trim_airspeed if name == "V" else 0.0
             if name == "h":
                 start = citation().trim_altitude
