@@ -28,7 +28,8 @@ from .errors import FtfcError
 SSD_NS = "http://ssp-standard.org/SSP1/SystemStructureDescription"
 SSC_NS = "http://ssp-standard.org/SSP1/SystemStructureCommon"
 SSV_NS = "http://ssp-standard.org/SSP1/SystemStructureParameterValues"
-CONTROLLERS = {"PI": "ControllerPI", "ANDI": "ControllerANDI", "INDI": "ControllerINDI"}
+CONTROLLERS = {"PI": "ControllerPI", "ANDI": "ControllerANDI", "INDI": "ControllerINDI",
+               "ANSC": "ControllerANSC"}
 """The project's controller FMUs by short name."""
 
 COMPONENT_FMUS = {"airframe": "Airframe", "actuators": "Actuators", "identifier": "Identifier"}

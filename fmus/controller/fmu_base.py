@@ -52,6 +52,7 @@ class ControllerSlave(ComponentSlave):
     """
 
     INPUTS: tuple[str, ...] = ()
+    USES_RESET: bool = True
     author = "ftfc"
 
     def __init__(self, **kwargs: Any) -> None:
@@ -72,6 +73,8 @@ class ControllerSlave(ComponentSlave):
         self.declare_parameters()
         de0 = default_trim_elevator()
         for name in COMMON_INPUTS + self.INPUTS:
+            if name == "reset" and not self.USES_RESET:
+                continue
             start: float | bool = citation().trim_airspeed if name == "V" else 0.0
             if name == "h":
                 start = citation().trim_altitude

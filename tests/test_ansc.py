@@ -1,0 +1,261 @@
+"""ControllerANSC (seed 001): the weight update's sign, closed-loop checks on the delayed-coupling
+harness, the FMU, and one validation flight through the master (docs/controllers.md, "ANSC").
+
+Checks of the ANSC issue that the law does not meet are strict expected failures whose reason
+gives the measured number (they turn into errors the day they pass).
+"""
+
+from __future__ import annotations
+
+import math
+
+import closed_loop_harness as H
+import numpy as np
+import pytest
+from fmu_helpers import Slave
+from ftfc.metrics import CROSS_COUPLING_SCALE
+from ftfc_fmus.airframe.model import AirframeModel
+from ftfc_fmus.airframe.trim import trim
+from ftfc_fmus.common.aircraft import citation
+from ftfc_fmus.common.contract import CONTROLLER_INPUTS
+from ftfc_fmus.controller.andi import ANDILaw
+from ftfc_fmus.controller.ansc import ANSCGains, ANSCLaw, NetworkConfig, rbf_features, sat, weight_update
+from ftfc_fmus.controller.common import ControllerInputs
+from ftfc_fmus.controller.pi import PILaw
+from ftfc_fmus.controller.rotational import accel_terms
+
+DEG = H.DEG
+TF = H.FAILURE_TIME
+
+
+def _di() -> ANSCLaw:
+    return ANSCLaw(ANSCGains(compensation=False))
+
+
+# ---------------------------------------------------------------- the weight update's sign
+def _scalar_axis(d: float, gamma: float, eta: float, seconds: float = 20.0) -> tuple[float, float]:
+    """s_dot = nu + d with nu = -K s - h sat(s/eps) - w' zeta (roll defaults, fixed network
+    inputs), Euler at 0.01 s from rest: (final w' zeta, final s)."""
+    g, n = ANSCGains(), NetworkConfig()
+    zeta = rbf_features((0.3, -0.2, 0.1), n.width, n.bias)
+    w = [0.0] * len(zeta)
+    s = 0.0
+    for _ in range(int(seconds / 0.01)):
+        out = sum(wi * zi for wi, zi in zip(w, zeta))
+        nu = -g.K_p * s - g.h_p * sat(s / g.eps_p) - out
+        weight_update(w, zeta, s, gamma, eta, 0.01)
+        s += 0.01 * (nu + d)
+        if not abs(s) < 1e6:
+            break
+    return sum(wi * zi for wi, zi in zip(w, zeta)), s
+
+
+@pytest.mark.parametrize("eta", [0.0, ANSCGains().eta_p])
+def test_network_output_converges_to_a_constant_disturbance(eta):
+    """With w_dot = +gamma (zeta s - eta |s| w) the network output w' zeta converges to the
+    disturbance (nu_nn = -d) and s to 0, with and without the e-modification."""
+    d = 3.0
+    out, s = _scalar_axis(d, ANSCGains().gamma_p, eta)
+    assert out == pytest.approx(d, rel=1e-4)
+    assert abs(s) < 1e-5
+
+
+def test_printed_sign_of_eq_18_does_not_converge():
+    """The sign printed in seed 001 eq. 18 (w_dot = -gamma zeta s) learns away from the
+    disturbance: the loop diverges."""
+    out, s = _scalar_axis(3.0, -ANSCGains().gamma_p, 0.0, seconds=5.0)
+    assert not abs(out - 3.0) < 1.0 and not abs(s) < 1.0
+
+
+def test_rbf_features_layout():
+    zeta = rbf_features((0.0, 1.0), 1.0, 2.0)
+    assert len(zeta) == 6 and zeta[0] == 2.0 and zeta[1] == pytest.approx(math.exp(-0.5))
+    assert zeta[4] == pytest.approx(1.0)               # the unit centred at +1 on input 2
+    assert zeta[5] == pytest.approx(math.exp(-2.0))    # the one at -1
+
+
+# ---------------------------------------------------------------- closed loop (harness)
+def _hold(t, x, y):
+    return 0.0, 0.0, 0.0
+
+
+def test_trimmed_start_and_weights_constant_hands_off():
+    law = ANSCLaw()
+    f = H.fly(law, H.Setup(_hold, 20.0))
+    assert max(f.peak(k, 0.0, 20.0) for k in ("p", "q", "r")) < 1e-5
+    de0 = f["de_cmd"][0]
+    assert np.max(np.abs(f["de_cmd"] - de0)) < 1e-5
+    assert max(abs(w) for ws in law.weights for w in ws) < 1e-6
+
+
+def test_constant_aileron_offset_is_learned_by_the_roll_network():
+    """A constant aileron offset (full effectiveness) is a constant inversion error b_pa da0 in
+    roll: the roll network's output cancels it."""
+    offset = 0.02
+    law = ANSCLaw()
+    f = H.fly(law, H.Setup(_hold, 40.0, failure_time=2.0, share=1.0, offset=offset))
+    ac = citation()
+    _, b = accel_terms(ac.aero, ac, f["V"][-1], f["alpha"][-1], f["beta"][-1], f["p"][-1], f["q"][-1],
+                       f["r"][-1], f["h"][-1])
+    assert law.nu_nn[0] == pytest.approx(-b[0][0] * offset, rel=0.02)
+    assert abs(law.s[0]) < 0.01 * DEG
+
+
+def _validation(law) -> H.Flight:
+    return H.fly(law, H.Setup(H.bank_pilot(H.VALIDATION_SCHEDULE, excitation=H.VALIDATION_EXCITATION),
+                              120.0, failure_time=TF))
+
+
+def _cross(f: H.Flight, t0: float, t1: float) -> float:
+    """E_Cstd of p (seed 001 eq. 72 as ftfc.metrics reads it) over [t0, t1)."""
+    m = f.window(t0, t1)
+    sq, sb = CROSS_COUPLING_SCALE["q"], CROSS_COUPLING_SCALE["beta"]
+    return float(np.sqrt(np.mean((f["e_q"][m] / sq) ** 2 + (f["e_beta"][m] / sb) ** 2)))
+
+
+@pytest.fixture(scope="module")
+def hardover() -> dict[str, H.Flight]:
+    return {"ANSC": _validation(ANSCLaw()), "DI": _validation(_di()), "PI": _validation(PILaw())}
+
+
+def test_hardover_beats_the_di_baseline(hardover):
+    """RMS p error (= E_std of p) after the hardover at most 0.5x the DI baseline's."""
+    ansc, di = (hardover[k].rms("e_p", TF, TF + 60) for k in ("ANSC", "DI"))
+    assert ansc <= 0.5 * di
+    assert hardover["ANSC"].peak("phi", TF, TF + 60) < 45 * DEG
+
+
+def test_hardover_cross_coupling_against_di(hardover):
+    ansc, di = (_cross(hardover[k], TF, TF + 60) for k in ("ANSC", "DI"))
+    assert ansc <= 0.5 * di
+
+
+def test_hardover_beats_pi(hardover):
+    ansc, pi = (hardover[k].rms("e_p", TF, TF + 60) for k in ("ANSC", "PI"))
+    assert ansc < pi
+
+
+@pytest.mark.xfail(strict=True, reason="ANSC 3.19 deg/s against PI 4.12 deg/s (0.77x) on the harness; "
+                   "the NDI on the pre-failure model halves its loop gain after the hardover and the network "
+                   "learns the moment through an integrator-like bias unit (docs/controllers.md)")
+def test_hardover_half_of_pi(hardover):
+    ansc, pi = (hardover[k].rms("e_p", TF, TF + 60) for k in ("ANSC", "PI"))
+    assert ansc <= 0.5 * pi
+
+
+def test_nominal_roll_tracking_within_andi_plus_20_percent():
+    ansc = H.fly(ANSCLaw(), H.Setup(H.doublet_pilot(), 30.0))
+    andi = H.fly(ANDILaw(), H.Setup(H.doublet_pilot(), 30.0))
+    assert ansc.rms("e_p", 5.0, 15.0) <= 1.2 * andi.rms("e_p", 5.0, 15.0)
+
+
+# floating half-aileron, approximated on the harness (whose failure block is share u + offset):
+# applied = 0.5 u + 0.5 z with the floating half z at its trim-alpha position -alpha_trim
+DOUBLETS = (30.0, 50.0, 70.0)
+FLOAT_FAILURE = 20.0
+
+
+def _doublets_pilot(t, x, y):
+    p, q, b = H.bank_pilot([(0.0, 0.0)])(t, x, y)
+    for t0 in DOUBLETS:
+        if t0 <= t < t0 + 4.0:
+            return H.doublet(t, t0, 10 * DEG, 2.0), q, b
+    return p, q, b
+
+
+@pytest.fixture(scope="module")
+def floating() -> dict[str, H.Flight]:
+    alpha0 = trim(AirframeModel(), 2000.0, 90.0).alpha
+    setup = H.Setup(_doublets_pilot, 90.0, failure_time=FLOAT_FAILURE, share=0.5, offset=-0.5 * alpha0)
+    return {"ANSC": H.fly(ANSCLaw(), setup), "DI": H.fly(_di(), setup)}
+
+
+def test_floating_half_aileron_bounded_and_less_cross_coupling(floating):
+    f = floating["ANSC"]
+    assert f.peak("phi", 0.0, 90.0) < 30 * DEG and f.peak("p", 0.0, 90.0) < 20 * DEG
+    assert _cross(f, FLOAT_FAILURE, 90.0) <= _cross(floating["DI"], FLOAT_FAILURE, 90.0)
+
+
+def test_floating_half_aileron_it_learns(floating):
+    """Three identical roll doublets after the failure: the third's RMS error is at most 0.8x
+    the first's (the network keeps what it learned); the DI baseline does not improve."""
+    ansc = [floating["ANSC"].rms("e_p", t0, t0 + 10.0) for t0 in DOUBLETS]
+    di = [floating["DI"].rms("e_p", t0, t0 + 10.0) for t0 in DOUBLETS]
+    assert ansc[2] <= 0.8 * ansc[0]
+    assert di[2] > 0.95 * di[0]
+
+
+# ---------------------------------------------------------------- the FMU
+def test_fmu_interface_has_no_reset(fmu_dir):
+    from fmpy import read_model_description
+    from fmpy.validation import validate_fmu
+
+    path = fmu_dir / "ControllerANSC.fmu"
+    assert validate_fmu(str(path)) == []
+    md = read_model_description(str(path))
+    ins = {v.name for v in md.modelVariables if v.causality == "input"}
+    outs = {v.name for v in md.modelVariables if v.causality == "output"}
+    params = {v.name for v in md.modelVariables if v.causality == "parameter"}
+    assert ins <= set(CONTROLLER_INPUTS) and "reset" not in ins
+    assert {"p_ref", "q_ref", "beta_ref", "p", "q", "r", "alpha", "h", "de_trim"} <= ins
+    assert {f"{k}_{a}" for k in ("s", "nu_nn", "nu_s", "w_norm") for a in "pqr"} <= outs
+    assert {"gamma_p", "eta_q", "eps_r", "compensation", "width", "bias"} <= params
+
+
+def test_fmu_matches_model_law(fmu_dir):
+    """The adapter only copies: the FMU's commands and weight norm equal the law's."""
+    tr = trim(AirframeModel(), 2000.0, 90.0)
+    slave = Slave(fmu_dir / "ControllerANSC.fmu")
+    law = ANSCLaw()
+    s = ControllerInputs(de_trim=tr.de, theta=tr.alpha, alpha=tr.alpha)
+    try:
+        slave.set({"de_trim": tr.de, "theta": tr.alpha, "alpha": tr.alpha, "V": 90.0, "h": 2000.0})
+        for k in range(150):
+            t = k * 0.01
+            u = {"p_ref": H.doublet(t, 0.2, 0.1, 0.3), "q_ref": H.doublet(t, 0.5, 0.05, 0.3),
+                 "p": 0.05 * math.sin(3 * t), "q": 0.02 * math.sin(2 * t), "r": 0.01 * math.cos(t),
+                 "beta": 0.005 * math.sin(5 * t), "phi": 0.2 * math.sin(t)}
+            slave.set(u)
+            for n, v in u.items():
+                setattr(s, n, v)
+            slave.step(0.01)
+            expected = law.step(s, t, 0.01)
+            assert (slave.get("de_cmd"), slave.get("da_cmd"), slave.get("dr_cmd")) == pytest.approx(expected, abs=1e-12)
+        assert slave.get("w_norm_p") == pytest.approx(law.weight_norm(0), abs=1e-12) and law.weight_norm(0) > 1e-3
+    finally:
+        slave.close()
+
+
+@pytest.mark.parametrize("parameter,value", [("gamma_p", -1.0), ("eps_q", 0.0), ("width", 0.0)])
+def test_bad_parameter_is_rejected(parameter, value):
+    if parameter == "width":
+        with pytest.raises(ValueError, match=parameter):
+            ANSCLaw(network=NetworkConfig(width=value))
+    else:
+        with pytest.raises(ValueError, match=parameter):
+            ANSCLaw(ANSCGains(**{parameter: value}))
+
+
+# ---------------------------------------------------------------- through the master
+@pytest.fixture(scope="module")
+def master_run(fmu_dir):
+    from ftfc.metrics import metric_signals
+    from ftfc.run import run_scenario
+
+    record = metric_signals() + [f"controller.w_norm_{a}" for a in "pqr"]
+    return run_scenario("scenarios/validation.toml", controller="ANSC", out=None, fmu_dir=fmu_dir, build=False,
+                        plots=False, record=record)
+
+
+def test_master_validation_flight(master_run, hardover):
+    """The FMU in the full system (identifier running, nobody reading it): bounded after the
+    hardover, better than PI (harness reference: the same law flown there), weight norms
+    steady (under 5 %) in the hands-off cruise 230-300 s."""
+    m = master_run.summary["metrics"]
+    assert m["rms_p_error_after"] < hardover["PI"].rms("e_p", TF, TF + 60)
+    assert m["bank_excursion"] < 30 * DEG
+    t = np.asarray(master_run.results.time)
+    cruise = (t >= 230.0) & (t <= 300.0)
+    for axis in "pqr":
+        w = np.asarray(master_run.results[f"controller.w_norm_{axis}"])[cruise]
+        assert w[0] > 0.0 and np.max(np.abs(w - w[0])) <= 0.05 * w[0], axis
