@@ -202,6 +202,38 @@ def test_fmu_interface_has_no_reset(fmu_dir):
     assert {"gamma_p", "eta_q", "eps_r", "compensation", "width", "bias"} <= params
 
 
+def _scripted_inputs(t: float) -> dict[str, float]:
+    return {"p_ref": H.doublet(t, 0.2, 0.1, 0.3), "q_ref": H.doublet(t, 0.5, 0.05, 0.3),
+            "p": 0.05 * math.sin(3 * t), "q": 0.02 * math.sin(2 * t), "r": 0.01 * math.cos(t),
+            "beta": 0.005 * math.sin(5 * t), "phi": 0.2 * math.sin(t)}
+
+
+def test_fmu_state_round_trip_is_bit_identical(fmu_dir):
+    """The weights are part of the FMU state: a restored state replays the same commands."""
+    slave = Slave(fmu_dir / "ControllerANSC.fmu")
+    try:
+        for k in range(50):
+            slave.set(_scripted_inputs(k * 0.01))
+            slave.step(0.01)
+        state, t0 = slave.fmu.getFMUstate(), slave.time
+
+        def run() -> list[tuple[float, ...]]:
+            out = []
+            for k in range(50, 150):
+                slave.set(_scripted_inputs(k * 0.01))
+                slave.step(0.01)
+                out.append((slave.get("da_cmd"), slave.get("de_cmd"), slave.get("w_norm_p")))
+            return out
+
+        first = run()
+        slave.fmu.setFMUstate(state)
+        slave.time = t0
+        assert run() == first and len(set(first)) > 50
+        slave.fmu.freeFMUstate(state)
+    finally:
+        slave.close()
+
+
 def test_fmu_matches_model_law(fmu_dir):
     """The adapter only copies: the FMU's commands and weight norm equal the law's."""
     tr = trim(AirframeModel(), 2000.0, 90.0)
@@ -212,9 +244,7 @@ def test_fmu_matches_model_law(fmu_dir):
         slave.set({"de_trim": tr.de, "theta": tr.alpha, "alpha": tr.alpha, "V": 90.0, "h": 2000.0})
         for k in range(150):
             t = k * 0.01
-            u = {"p_ref": H.doublet(t, 0.2, 0.1, 0.3), "q_ref": H.doublet(t, 0.5, 0.05, 0.3),
-                 "p": 0.05 * math.sin(3 * t), "q": 0.02 * math.sin(2 * t), "r": 0.01 * math.cos(t),
-                 "beta": 0.005 * math.sin(5 * t), "phi": 0.2 * math.sin(t)}
+            u = _scripted_inputs(t)
             slave.set(u)
             for n, v in u.items():
                 setattr(s, n, v)
