@@ -64,6 +64,8 @@ from .rotational import accel_terms
 
 AXES = ("p", "q", "r")
 """The three compensated axes (roll, pitch, yaw rate)."""
+NETWORK_INPUTS = (("p", "pdot_c", "beta"), ("q", "qdot_c"), ("r", "beta", "p"))
+"""Inputs of each axis's network (``ANSCLaw.features`` builds them in this order)."""
 
 
 @dataclass
@@ -173,7 +175,7 @@ class ANSCLaw(RateLaw):
         g = self.gains
         self._axis_gains = [(getattr(g, f"K_{a}"), getattr(g, f"h_{a}"), getattr(g, f"eps_{a}"),
                              getattr(g, f"gamma_{a}"), getattr(g, f"eta_{a}")) for a in AXES]
-        self.weights = [[0.0] * n for n in (8, 6, 8)]
+        self.weights = [[0.0] * (2 + 2 * len(x)) for x in NETWORK_INPUTS]
         self.s = [0.0, 0.0, 0.0]
         self.nu_nn = [0.0, 0.0, 0.0]
         self.nu_s = [0.0, 0.0, 0.0]
@@ -188,7 +190,7 @@ class ANSCLaw(RateLaw):
         return math.sqrt(sum(w * w for w in self.weights[axis]))
 
     def features(self, s_in) -> list[list[float]]:
-        """zeta per axis from the inputs and the filtered commands' rates."""
+        """zeta per axis from the inputs and the filtered commands' rates (``NETWORK_INPUTS``)."""
         n = self.network
         p, q, r = s_in.p / n.p_scale, s_in.q / n.q_scale, s_in.r / n.r_scale
         beta = s_in.beta / n.beta_scale
