@@ -123,6 +123,7 @@ def make_parser() -> argparse.ArgumentParser:
     """The argument parser of ``ftfc`` with all subcommands."""
     from .build import DEFAULT_OUT
     from .cosim import COUPLINGS
+    from .system import CONTROLLERS
 
     parser = argparse.ArgumentParser(prog="ftfc", description="Fault-tolerant flight control co-simulation")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -136,7 +137,7 @@ def make_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("run", help="run one scenario file")
     p.add_argument("scenario", help="scenario TOML file")
-    p.add_argument("--controller", help="PI, ANDI, INDI or a path to a controller FMU")
+    p.add_argument("--controller", help=f"{', '.join(CONTROLLERS)} or a path to a controller FMU")
     p.add_argument("--out", help="output folder (default out/<scenario name>)")
     p.add_argument("--coupling", choices=COUPLINGS)
     p.add_argument("--stop-time", type=float, dest="stop_time")
@@ -149,7 +150,8 @@ def make_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress bar, no summary line")
     p.set_defaults(func=_cmd_run)
 
-    p = sub.add_parser("campaign", help="run the study: 6 runs, monitor study, coupling study, report")
+    p = sub.add_parser("campaign", help="run the study: every controller with and without the failure, monitor study, "
+                       "coupling study, report")
     p.add_argument("--out", default="out/campaign", help="report folder (default out/campaign)")
     p.add_argument("--workers", type=int, default=None, help="local worker processes (default: core count)")
     p.add_argument("--scheduler", help="address of a Dask distributed scheduler to run the jobs on")

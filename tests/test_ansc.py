@@ -13,7 +13,7 @@ import closed_loop_harness as H
 import numpy as np
 import pytest
 from fmu_helpers import Slave
-from ftfc.metrics import CROSS_COUPLING_SCALE
+from ftfc.study.metrics import CROSS_COUPLING_SCALE
 from ftfc_fmus.airframe.model import AirframeModel
 from ftfc_fmus.airframe.trim import trim
 from ftfc_fmus.common.aircraft import citation
@@ -107,7 +107,7 @@ def _validation(law) -> H.Flight:
 
 
 def _cross(f: H.Flight, t0: float, t1: float) -> float:
-    """E_Cstd of p (seed 001 eq. 72 as ftfc.metrics reads it) over [t0, t1)."""
+    """E_Cstd of p (seed 001 eq. 72 as ftfc.study.metrics reads it) over [t0, t1)."""
     m = f.window(t0, t1)
     sq, sb = CROSS_COUPLING_SCALE["q"], CROSS_COUPLING_SCALE["beta"]
     return float(np.sqrt(np.mean((f["e_q"][m] / sq) ** 2 + (f["e_beta"][m] / sb) ** 2)))
@@ -269,8 +269,8 @@ def test_bad_parameter_is_rejected(parameter, value):
 # ---------------------------------------------------------------- through the master
 @pytest.fixture(scope="module")
 def master_run(fmu_dir):
-    from ftfc.metrics import metric_signals
     from ftfc.run import run_scenario
+    from ftfc.study.metrics import metric_signals
 
     record = metric_signals() + [f"controller.w_norm_{a}" for a in "pqr"]
     return run_scenario("scenarios/validation.toml", controller="ANSC", out=None, fmu_dir=fmu_dir, build=False,
