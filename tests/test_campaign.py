@@ -10,8 +10,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 from ftfc.results import read_csv
-from ftfc.study.campaign import CampaignSettings, run_campaign
+from ftfc.study.campaign import CampaignSettings, MonteCarloSettings, run_campaign
 from ftfc.study.executor import LocalExecutor, run_jobs
+from ftfc.study.jobs import RunJob
 from ftfc.study.metrics import compute_metrics
 from ftfc.study.report import flat_metrics
 
@@ -26,14 +27,14 @@ def _settings(fmu_dir: Path, **kw) -> CampaignSettings:
 @pytest.fixture(scope="module")
 def local(fmu_dir, tmp_path_factory):
     out = tmp_path_factory.mktemp("campaign")
-    mc = {"offsets": [0.1], "controllers": ["PI"]}
+    mc = MonteCarloSettings(offsets=(0.1,), controllers=("PI",))
     state = run_campaign(out, workers=2, settings=_settings(fmu_dir, monte_carlo=mc), log=lambda m: None)
     return out, state
 
 
 def test_report_has_every_figure_and_table(local):
     out, state = local
-    assert not state["failed"]
+    assert not state.failed
     page = (out / "index.html").read_text()
     for section in ("Reading", "Handling qualities", "Monitor study", "INDI control derivatives",
                     "Jacobi vs Gauss-Seidel", "Monte Carlo", "graph 1", "graph 2", "graph 3", "graph 4"):
@@ -42,17 +43,18 @@ def test_report_has_every_figure_and_table(local):
                 "fig_surfaces_ANDI.png", "fig_surfaces_INDI.png"):
         assert f"src='{img}'" in page and (out / img).stat().st_size > 10_000
     assert "http" not in page.replace("http://", "")  # static: no network resources
-    assert set(state["runs"]) == {f"{c}-{k}" for c in ("PI", "ANDI", "INDI") for k in ("nominal", "failure")}
-    assert set(state["indi_derivatives"]) == {"Cl_da", "Cl_dr", "Cm_de", "Cn_da", "Cn_dr"}
+    assert set(state.runs) == {f"{c}-{k}" for c in state.controllers for k in ("nominal", "failure")}
+    assert set(state.controllers) >= {"PI", "ANDI", "INDI"}
+    assert set(state.indi_derivatives) == {"Cl_da", "Cl_dr", "Cm_de", "Cn_da", "Cn_dr"}
 
 
 def test_report_numbers_equal_those_recomputed_from_results(local):
     out, state = local
     reported = json.loads((out / "metrics.json").read_text())
-    for name, run in state["runs"].items():
-        res = read_csv(Path(run["out"]) / "results.csv")
-        again = flat_metrics(compute_metrics(res, reference_tau=state["reference_tau"],
-                                             failure_time=state["failure_time"]))
+    for name, run in state.runs.items():
+        res = read_csv(Path(run.out) / "results.csv")
+        again = flat_metrics(compute_metrics(res, reference_tau=state.reference_tau,
+                                             failure_time=state.failure_time))
         mine = flat_metrics(reported[name])
         assert mine.keys() == again.keys()
         for key, value in again.items():
@@ -64,9 +66,9 @@ def test_report_numbers_equal_those_recomputed_from_results(local):
 
 def test_indi_uses_the_andi_identification(local):
     _, state = local
-    andi = state["runs"]["ANDI-nominal"]["final_estimates"]
-    assert state["indi_derivatives"] == {k: andi[k] for k in state["indi_derivatives"]}
-    params = state["runs"]["INDI-failure"]["summary"]["parameters"]
+    andi = state.runs["ANDI-nominal"].final_estimates
+    assert state.indi_derivatives == {k: andi[k] for k in state.indi_derivatives}
+    params = state.runs["INDI-failure"].summary["parameters"]
     assert params["controller.Cl_da"] == andi["Cl_da"]
 
 
@@ -79,16 +81,16 @@ def test_dask_cluster_gives_the_same_metrics(local, fmu_dir, tmp_path):
                                   dashboard_address=None) as cluster, distributed.Client(cluster) as client:
         dask_state = run_campaign(tmp_path, settings=_settings(fmu_dir), executor=DaskExecutor(client=client),
                                   log=lambda m: None, report=False)
-    assert not dask_state["failed"], dask_state["failed"]
-    assert dask_state["selected"] == state["selected"]
-    for name, run in state["runs"].items():
-        assert dask_state["runs"][name]["summary"]["metrics"] == run["summary"]["metrics"], name
+    assert not dask_state.failed, dask_state.failed
+    assert dask_state.selected == state.selected
+    for name, run in state.runs.items():
+        assert dask_state.runs[name].summary["metrics"] == run.summary["metrics"], name
 
 
 def test_a_failed_job_is_reported_and_the_others_complete(fmu_dir, tmp_path):
-    good = {"name": "good", "kind": "run", "scenario": str(DATA / "short_nominal.toml"), "controller": "PI",
-            "fmu_dir": str(fmu_dir), "stop_time": 2.0}
-    bad = {**good, "name": "bad", "scenario": str(tmp_path / "missing.toml")}
+    good = RunJob(name="good", scenario=str(DATA / "short_nominal.toml"), controller="PI", fmu_dir=str(fmu_dir),
+                  stop_time=2.0)
+    bad = RunJob(name="bad", scenario=str(tmp_path / "missing.toml"), controller="PI", fmu_dir=str(fmu_dir))
     seen = []
     with LocalExecutor(2) as ex:
         results = run_jobs(ex, [bad, good], on_result=seen.append)
