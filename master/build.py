@@ -79,6 +79,7 @@ FMUS: tuple[FmuSpec, ...] = (
     FmuSpec("ControllerPI", "controller.fmu_pi", ("controller", "airframe")),
     FmuSpec("ControllerANDI", "controller.fmu_andi", ("controller", "airframe")),
     FmuSpec("ControllerINDI", "controller.fmu_indi", ("controller", "airframe")),
+    FmuSpec("Wind", "wind.fmu", ("wind",)),
 )
 """Every FMU of the project. The adapter module defines a class named like the identifier."""
 

@@ -6,7 +6,7 @@ import math
 from operator import itemgetter
 
 from ..common.aircraft import citation
-from ..common.contract import AIRFRAME_INPUTS, AIRFRAME_OUTPUTS, SIGNALS
+from ..common.contract import AIRFRAME_INPUTS, AIRFRAME_OUTPUTS, SIGNALS, WIND_OUTPUTS
 from ..common.fmi import ComponentSlave, ParameterError
 from .model import OUTPUT_NAMES, AirframeModel
 from .sensors import MEASURED, NOISY_SIGNALS, SensorNoise
@@ -17,10 +17,17 @@ _TRUTH_NAMES = OUTPUT_NAMES + _STATES + ("h",)
 _measured_of = itemgetter(*(_TRUTH_NAMES.index(n) for n in MEASURED))
 """The measured signals (noise-free) out of the truth values, in the order of MEASURED."""
 _TRUE_NAMES = tuple(f"{n}_true" for n in MEASURED)
+_wind_of = itemgetter(*WIND_OUTPUTS)
+"""The six wind inputs (wind_n, wind_e, wind_d, p_g, q_g, r_g) out of the instance dict."""
 
 
 class Airframe(ComponentSlave):
-    """Citation 500 nonlinear 6-DOF with ISA atmosphere, trimmed at initialization."""
+    """Citation 500 nonlinear 6-DOF with ISA atmosphere, trimmed at initialization.
+
+    The six wind inputs (default 0: still air) are held over each step. The trim is relative
+    to the air: the initial inertial velocity includes the wind the inputs hold when the
+    instance initializes (a wind input set in initialization mode re-initializes it).
+    """
 
     description = "Cessna Citation 500 nonlinear 6-DOF airframe, ISA atmosphere, RK4"
     author = "ftfc"
@@ -54,6 +61,7 @@ class Airframe(ComponentSlave):
         self._model = None
         self._x = None
         self._noise = None
+        self._initial_wind = None
 
     def initialize(self) -> None:
         if self.substeps < 1:
@@ -79,8 +87,10 @@ class Airframe(ComponentSlave):
         else:
             self.de_trim = self.thrust_trim = 0.0
             alpha = self.alpha0
-        self._x = [self.V0 * math.cos(alpha), 0.0, self.V0 * math.sin(alpha), 0.0, 0.0, 0.0,
-                   0.0, alpha, self.psi0, 0.0, 0.0, -self.h0]
+        x_air = [self.V0 * math.cos(alpha), 0.0, self.V0 * math.sin(alpha), 0.0, 0.0, 0.0,
+                 0.0, alpha, self.psi0, 0.0, 0.0, -self.h0]
+        self._initial_wind = _wind_of(self.__dict__)
+        self._x = self._model.with_wind(x_air, self._initial_wind)
         # Inputs nothing has set hold the trim: other tools get trimmed, hands-off flight.
         if not self.was_set("de"):
             self.de = self.de_trim
@@ -88,9 +98,15 @@ class Airframe(ComponentSlave):
             self.thrust = self.thrust_trim
         self._publish()
 
+    def set_real(self, vrs: list[int], values: list[float]) -> None:
+        super().set_real(vrs, values)
+        if self._in_init and self._initialized and _wind_of(self.__dict__) != self._initial_wind:
+            self._dirty = True      # start trimmed relative to the wind now held
+
     def _publish(self) -> None:
         x = self._x
-        values = self._model.output_values(x, self.de, self.da, self.dr, self.thrust) + tuple(x[:11]) + (-x[11],)
+        values = (self._model.output_values(x, self.de, self.da, self.dr, self.thrust, _wind_of(self.__dict__))
+                  + tuple(x[:11]) + (-x[11],))
         d = self.__dict__
         d.update(zip(_TRUTH_NAMES, values))
         truth = _measured_of(values)
@@ -99,6 +115,7 @@ class Airframe(ComponentSlave):
             d.update(zip(MEASURED, self._noise.apply_values(truth)))
 
     def do_step(self, current_time: float, step_size: float) -> bool:
-        self._x = self._model.step(self._x, self.de, self.da, self.dr, self.thrust, step_size, self.substeps)
+        self._x = self._model.step(self._x, self.de, self.da, self.dr, self.thrust, step_size, self.substeps,
+                                   _wind_of(self.__dict__))
         self._publish()
         return True

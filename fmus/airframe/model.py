@@ -4,7 +4,17 @@ State vector (12, SI units, radians), body axes x forward, y right, z down, NED 
 
     x = [u, v, w, p, q, r, phi, theta, psi, x_n, y_e, z_d]      (altitude h = -z_d)
 
-Inputs: surface deflections de, da, dr [rad] and thrust [N] along body x through the c.g.
+Inputs: surface deflections de, da, dr [rad] and thrust [N] along body x through the c.g.;
+the wind (``wind`` = wind_n, wind_e, wind_d [m/s], the air mass's velocity over the ground in
+NED, and the rotational gusts p_g, q_g, r_g [rad/s] in body axes; default still air).
+
+The aircraft flies through moving air: the state velocity (u, v, w) and rates (p, q, r) are
+inertial (over the ground), the equations of motion and the kinematics are those of still
+air, and the aerodynamic forces and moments see the air-relative velocity
+(u, v, w) - R_bn (wind_n, wind_e, wind_d) and rates (p - p_g, q - q_g, r - r_g). V, alpha,
+beta, qbar and the specific forces are therefore air-relative; V_ground, chi, gamma are over
+the ground. With every wind input 0.0 the arithmetic is bit-identical to the still-air model
+(x - 0.0 == x and products with 0.0 are +-0.0 in IEEE 754).
 
 Rotational dynamics use the full inertia tensor (Ixz included): I wdot = M - w x (I w).
 Aerodynamics are the truth model of ``data/citation500.toml``: lift and drag in wind axes
@@ -28,6 +38,9 @@ nanoseconds of interpreter work, so the code does the unavoidable arithmetic and
   I wdot = M - w x (I w)) and adds the translational dynamics and kinematics inline.
   Writing the forces out inside it as well would save about 1 us per step and state the
   model twice; it is not done.
+* The body->NED rotation is one kernel, ``attitude``, used by the kinematics and to turn
+  the NED wind into body axes (its elements are products in the same operand order as the
+  written-out kinematics were, so still air stays bit-identical).
 * ``step`` writes the RK4 stage updates out with local variables instead of list
   comprehensions and skips the stage values of x_n and y_e, which no derivative uses.
   The beta clamp is two comparisons instead of ``max(-1, min(1, .))``.
@@ -50,7 +63,10 @@ from ..common.aircraft import Aircraft, citation
 from ..common.atmosphere import G0, density
 
 STATE_NAMES = ("u", "v", "w", "p", "q", "r", "phi", "theta", "psi", "x_n", "y_e", "z_d")
-OUTPUT_NAMES = ("V", "alpha", "beta", "Ax", "Ay", "Az", "pdot", "qdot", "rdot", "rho", "qbar")
+OUTPUT_NAMES = ("V", "alpha", "beta", "Ax", "Ay", "Az", "pdot", "qdot", "rdot", "rho", "qbar",
+                "V_ground", "chi", "gamma")
+STILL_AIR = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+"""The wind input (wind_n, wind_e, wind_d [m/s], p_g, q_g, r_g [rad/s]) of still air."""
 
 
 @dataclass(frozen=True)
@@ -74,7 +90,7 @@ class AirframeModel:
             raise ValueError(f"mass = {self._mass} kg: must be positive and finite")
         self.switches = switches or Switches()
         self._inertia = (ac.Ixx, ac.Iyy, ac.Izz, ac.Ixz)
-        (self._forces, self._angular_acceleration, self._state_derivative,
+        (self._forces, self._angular_acceleration, self._attitude, self._state_derivative,
          self._outputs) = self._build_kernels()
 
     @property
@@ -89,11 +105,14 @@ class AirframeModel:
     def _build_kernels(self) -> tuple[Callable[..., tuple[float, ...]], ...]:
         """The evaluation functions, with every constant bound as a closure variable:
 
-        ``forces(u, v, w, p, q, r, z_d, de, da, dr, thrust)``: the tuple of ``forces_moments``;
+        ``forces(u, v, w, p, q, r, z_d, de, da, dr, thrust)`` of the AIR-RELATIVE velocity
+        and rates: the tuple of ``forces_moments``;
         ``angular_acceleration(p, q, r, L, M, N)``: (pdot, qdot, rdot);
-        ``state_derivative(u, v, w, p, q, r, phi, theta, psi, z_d, de, da, dr, thrust)``:
-        the 12 state derivatives (positions x_n, y_e do not enter the dynamics), the
-        RK4 hot path; ``outputs(u, v, w, p, q, r, z_d, de, da, dr, thrust)``: the tuple of
+        ``attitude(phi, theta, psi)``: sin, cos of phi, sin, cos of theta and the 9 elements
+        of the body->NED rotation matrix, row-wise;
+        ``state_derivative(u, v, w, p, q, r, phi, theta, psi, z_d, de, da, dr, thrust,
+        wn, we, wd, pg, qg, rg)``: the 12 state derivatives (positions x_n, y_e do not enter
+        the dynamics), the RK4 hot path; ``outputs(same arguments)``: the tuple of
         ``output_values``.
         """
         ac = self.aircraft
@@ -163,14 +182,29 @@ class AirframeModel:
             mz = N - (p * hy - q * hx)
             return i11 * mx + i13 * mz, i22 * my, i13 * mx + i33 * mz
 
-        def state_derivative(u: float, v: float, w: float, p: float, q: float, r: float,
-                             phi: float, theta: float, psi: float, z_d: float,
-                             de: float, da: float, dr: float, thrust: float) -> tuple[float, ...]:
-            X, Y, Z, L, M, N = forces(u, v, w, p, q, r, z_d, de, da, dr, thrust)[:6]
-            # translational dynamics (body axes)
+        def attitude(phi: float, theta: float, psi: float) -> tuple[float, ...]:
             sphi, cphi = sin(phi), cos(phi)
             sth, cth = sin(theta), cos(theta)
             spsi, cpsi = sin(psi), cos(psi)
+            sphi_sth, cphi_sth = sphi * sth, cphi * sth
+            return (sphi, cphi, sth, cth, cth * cpsi, sphi_sth * cpsi - cphi * spsi, cphi_sth * cpsi + sphi * spsi,
+                    cth * spsi, sphi_sth * spsi + cphi * cpsi, cphi_sth * spsi - sphi * cpsi,
+                    -sth, sphi * cth, cphi * cth)
+
+        def state_derivative(u: float, v: float, w: float, p: float, q: float, r: float,
+                             phi: float, theta: float, psi: float, z_d: float,
+                             de: float, da: float, dr: float, thrust: float,
+                             wn: float, we: float, wd: float,
+                             pg: float, qg: float, rg: float) -> tuple[float, ...]:
+            (sphi, cphi, sth, cth,
+             r11, r12, r13, r21, r22, r23, r31, r32, r33) = attitude(phi, theta, psi)
+            # the wind in body axes (R_bn = R_nb^T); aerodynamics see the air-relative motion
+            uw = r11 * wn + r21 * we + r31 * wd
+            vw = r12 * wn + r22 * we + r32 * wd
+            ww = r13 * wn + r23 * we + r33 * wd
+            X, Y, Z, L, M, N = forces(u - uw, v - vw, w - ww, p - pg, q - qg, r - rg, z_d,
+                                      de, da, dr, thrust)[:6]
+            # translational dynamics (body axes, inertial velocity)
             g_cth = g * cth
             udot = r * v - q * w + X / m - g * sth
             vdot = p * w - r * u + Y / m + g_cth * sphi
@@ -181,31 +215,53 @@ class AirframeModel:
             phidot = p + qs_rc * sth / cth
             thetadot = q * cphi - r * sphi
             psidot = qs_rc / cth
-            # body -> NED rotation
-            sphi_sth, cphi_sth = sphi * sth, cphi * sth
-            xdot = cth * cpsi * u + (sphi_sth * cpsi - cphi * spsi) * v + (cphi_sth * cpsi + sphi * spsi) * w
-            ydot = cth * spsi * u + (sphi_sth * spsi + cphi * cpsi) * v + (cphi_sth * spsi - sphi * cpsi) * w
-            zdot = -sth * u + sphi * cth * v + cphi * cth * w
+            # body -> NED: the velocity over the ground
+            xdot = r11 * u + r12 * v + r13 * w
+            ydot = r21 * u + r22 * v + r23 * w
+            zdot = r31 * u + r32 * v + r33 * w
             return udot, vdot, wdot, pdot, qdot, rdot, phidot, thetadot, psidot, xdot, ydot, zdot
 
         mg = m * G0
 
-        def outputs(u: float, v: float, w: float, p: float, q: float, r: float, z_d: float,
-                    de: float, da: float, dr: float, thrust: float) -> tuple[float, ...]:
-            X, Y, Z, L, M, N, V, alpha, beta, rho, qbar = forces(u, v, w, p, q, r, z_d, de, da, dr, thrust)
+        def outputs(u: float, v: float, w: float, p: float, q: float, r: float,
+                    phi: float, theta: float, psi: float, z_d: float,
+                    de: float, da: float, dr: float, thrust: float,
+                    wn: float, we: float, wd: float,
+                    pg: float, qg: float, rg: float) -> tuple[float, ...]:
+            r11, r12, r13, r21, r22, r23, r31, r32, r33 = attitude(phi, theta, psi)[4:]
+            uw = r11 * wn + r21 * we + r31 * wd
+            vw = r12 * wn + r22 * we + r32 * wd
+            ww = r13 * wn + r23 * we + r33 * wd
+            X, Y, Z, L, M, N, V, alpha, beta, rho, qbar = forces(
+                u - uw, v - vw, w - ww, p - pg, q - qg, r - rg, z_d, de, da, dr, thrust)
             pdot, qdot, rdot = angular_acceleration(p, q, r, L, M, N)
-            return V, alpha, beta, X / mg, Y / mg, Z / mg, pdot, qdot, rdot, rho, qbar
+            xdot = r11 * u + r12 * v + r13 * w
+            ydot = r21 * u + r22 * v + r23 * w
+            zdot = r31 * u + r32 * v + r33 * w
+            V_ground = sqrt(xdot * xdot + ydot * ydot)
+            return (V, alpha, beta, X / mg, Y / mg, Z / mg, pdot, qdot, rdot, rho, qbar,
+                    V_ground, atan2(ydot, xdot), atan2(-zdot, V_ground))
 
-        return forces, angular_acceleration, state_derivative, outputs
+        return forces, angular_acceleration, attitude, state_derivative, outputs
 
     # ------------------------------------------------------------------ forces
+    def body_wind(self, x: Sequence[float], wind: Sequence[float] = STILL_AIR) -> tuple[float, float, float]:
+        """The NED wind (wind[0:3], m/s) in body axes at the attitude of state x."""
+        r11, r12, r13, r21, r22, r23, r31, r32, r33 = self._attitude(x[6], x[7], x[8])[4:]
+        wn, we, wd = wind[0], wind[1], wind[2]
+        return (r11 * wn + r21 * we + r31 * wd, r12 * wn + r22 * we + r32 * wd,
+                r13 * wn + r23 * we + r33 * wd)
+
     def forces_moments(self, x: Sequence[float], de: float, da: float, dr: float,
-                       thrust: float) -> tuple[float, ...]:
-        """Body-axis force [N] and moment [N m] (aero + thrust), air data and density.
+                       thrust: float, wind: Sequence[float] = STILL_AIR) -> tuple[float, ...]:
+        """Body-axis force [N] and moment [N m] (aero + thrust), air data and density, in
+        the wind ``wind`` (wind_n, wind_e, wind_d, p_g, q_g, r_g).
 
         Returns (X, Y, Z, L, M, N, V, alpha, beta, rho, qbar).
         """
-        return self._forces(x[0], x[1], x[2], x[3], x[4], x[5], x[11], de, da, dr, thrust)
+        uw, vw, ww = self.body_wind(x, wind)
+        return self._forces(x[0] - uw, x[1] - vw, x[2] - ww, x[3] - wind[3], x[4] - wind[4],
+                            x[5] - wind[5], x[11], de, da, dr, thrust)
 
     # ------------------------------------------------------------------ dynamics
     def angular_acceleration(self, p: float, q: float, r: float, L: float, M: float,
@@ -213,37 +269,40 @@ class AirframeModel:
         """(pdot, qdot, rdot) [rad/s2] from I wdot = M - w x (I w)."""
         return self._angular_acceleration(p, q, r, L, M, N)
 
-    def derivatives(self, x: Sequence[float], de: float, da: float, dr: float, thrust: float) -> list[float]:
-        """State derivative dx/dt for state x and held inputs."""
+    def derivatives(self, x: Sequence[float], de: float, da: float, dr: float, thrust: float,
+                    wind: Sequence[float] = STILL_AIR) -> list[float]:
+        """State derivative dx/dt for state x and held inputs (wind held too)."""
         u, v, w, p, q, r, phi, theta, psi, _, _, z_d = x
-        return list(self._state_derivative(u, v, w, p, q, r, phi, theta, psi, z_d, de, da, dr, thrust))
+        return list(self._state_derivative(u, v, w, p, q, r, phi, theta, psi, z_d, de, da, dr, thrust, *wind))
 
     def step(self, x: Sequence[float], de: float, da: float, dr: float, thrust: float, h: float,
-             substeps: int = 1) -> list[float]:
-        """Advance x over h [s] with fixed-step RK4 in ``substeps`` substeps, inputs held."""
+             substeps: int = 1, wind: Sequence[float] = STILL_AIR) -> list[float]:
+        """Advance x over h [s] with fixed-step RK4 in ``substeps`` substeps, inputs and the
+        wind (wind_n, wind_e, wind_d [m/s], p_g, q_g, r_g [rad/s]) held."""
         dt = h / substeps
         half_dt = 0.5 * dt
         sixth_dt = dt / 6.0
         f = self._state_derivative
+        wn, we, wd, pg, qg, rg = wind
         u, v, w, p, q, r, phi, theta, psi, x_n, y_e, z_d = x
         for _ in range(substeps):
             (k1u, k1v, k1w, k1p, k1q, k1r, k1phi, k1theta, k1psi, k1x, k1y, k1z) = f(
-                u, v, w, p, q, r, phi, theta, psi, z_d, de, da, dr, thrust)
+                u, v, w, p, q, r, phi, theta, psi, z_d, de, da, dr, thrust, wn, we, wd, pg, qg, rg)
             (k2u, k2v, k2w, k2p, k2q, k2r, k2phi, k2theta, k2psi, k2x, k2y, k2z) = f(
                 u + half_dt * k1u, v + half_dt * k1v, w + half_dt * k1w,
                 p + half_dt * k1p, q + half_dt * k1q, r + half_dt * k1r,
                 phi + half_dt * k1phi, theta + half_dt * k1theta, psi + half_dt * k1psi,
-                z_d + half_dt * k1z, de, da, dr, thrust)
+                z_d + half_dt * k1z, de, da, dr, thrust, wn, we, wd, pg, qg, rg)
             (k3u, k3v, k3w, k3p, k3q, k3r, k3phi, k3theta, k3psi, k3x, k3y, k3z) = f(
                 u + half_dt * k2u, v + half_dt * k2v, w + half_dt * k2w,
                 p + half_dt * k2p, q + half_dt * k2q, r + half_dt * k2r,
                 phi + half_dt * k2phi, theta + half_dt * k2theta, psi + half_dt * k2psi,
-                z_d + half_dt * k2z, de, da, dr, thrust)
+                z_d + half_dt * k2z, de, da, dr, thrust, wn, we, wd, pg, qg, rg)
             (k4u, k4v, k4w, k4p, k4q, k4r, k4phi, k4theta, k4psi, k4x, k4y, k4z) = f(
                 u + dt * k3u, v + dt * k3v, w + dt * k3w,
                 p + dt * k3p, q + dt * k3q, r + dt * k3r,
                 phi + dt * k3phi, theta + dt * k3theta, psi + dt * k3psi,
-                z_d + dt * k3z, de, da, dr, thrust)
+                z_d + dt * k3z, de, da, dr, thrust, wn, we, wd, pg, qg, rg)
             u += sixth_dt * (k1u + 2.0 * k2u + 2.0 * k3u + k4u)
             v += sixth_dt * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
             w += sixth_dt * (k1w + 2.0 * k2w + 2.0 * k3w + k4w)
@@ -259,18 +318,28 @@ class AirframeModel:
         return [u, v, w, p, q, r, phi, theta, psi, x_n, y_e, z_d]
 
     def output_values(self, x: Sequence[float], de: float, da: float, dr: float,
-                      thrust: float) -> tuple[float, ...]:
-        """The measured quantities of OUTPUT_NAMES at state x with held inputs, as a tuple
-        (noise-free; the fast form the FMU uses)."""
-        return self._outputs(x[0], x[1], x[2], x[3], x[4], x[5], x[11], de, da, dr, thrust)
+                      thrust: float, wind: Sequence[float] = STILL_AIR) -> tuple[float, ...]:
+        """The measured quantities of OUTPUT_NAMES at state x with held inputs and wind, as
+        a tuple (noise-free; the fast form the FMU uses)."""
+        return self._outputs(x[0], x[1], x[2], x[3], x[4], x[5], x[6], x[7], x[8], x[11],
+                             de, da, dr, thrust, *wind)
 
-    def outputs(self, x: Sequence[float], de: float, da: float, dr: float, thrust: float) -> dict[str, float]:
-        """Measured quantities at state x with held inputs (noise-free), by name.
+    def outputs(self, x: Sequence[float], de: float, da: float, dr: float, thrust: float,
+                wind: Sequence[float] = STILL_AIR) -> dict[str, float]:
+        """Measured quantities at state x with held inputs and wind (noise-free), by name.
 
         Ax, Ay, Az are specific forces (aero + thrust, no gravity) in g, as the original
-        Citation model gives them; pdot, qdot, rdot are the true angular accelerations.
+        Citation model gives them; pdot, qdot, rdot are the true angular accelerations;
+        V, alpha, beta, qbar are air-relative, V_ground (horizontal speed), chi (ground track
+        angle) and gamma (flight-path angle) are over the ground.
         """
-        return dict(zip(OUTPUT_NAMES, self.output_values(x, de, da, dr, thrust)))
+        return dict(zip(OUTPUT_NAMES, self.output_values(x, de, da, dr, thrust, wind)))
+
+    def with_wind(self, x_air: Sequence[float], wind: Sequence[float]) -> list[float]:
+        """The inertial state whose motion relative to the air of ``wind`` is ``x_air``:
+        the body wind added to the velocity; rates, attitude and position kept."""
+        uw, vw, ww = self.body_wind(x_air, wind)
+        return [x_air[0] + uw, x_air[1] + vw, x_air[2] + ww, *x_air[3:]]
 
     # ------------------------------------------------------------------ invariants
     def angular_momentum(self, x: Sequence[float]) -> tuple[float, float, float]:

@@ -11,9 +11,9 @@ from __future__ import annotations
 # ---------------------------------------------------------------- signals: name -> (unit, description)
 SIGNALS: dict[str, tuple[str, str]] = {
     # airframe outputs
-    "V": ("m/s", "true airspeed"),
-    "alpha": ("rad", "angle of attack"),
-    "beta": ("rad", "sideslip angle"),
+    "V": ("m/s", "true airspeed (relative to the air)"),
+    "alpha": ("rad", "angle of attack (relative to the air)"),
+    "beta": ("rad", "sideslip angle (relative to the air)"),
     "p": ("rad/s", "body roll rate"),
     "q": ("rad/s", "body pitch rate"),
     "r": ("rad/s", "body yaw rate"),
@@ -23,9 +23,12 @@ SIGNALS: dict[str, tuple[str, str]] = {
     "h": ("m", "altitude above sea level"),
     "x_n": ("m", "north position"),
     "y_e": ("m", "east position"),
-    "u": ("m/s", "body x velocity"),
-    "v": ("m/s", "body y velocity"),
-    "w": ("m/s", "body z velocity"),
+    "u": ("m/s", "body x velocity over the ground (inertial)"),
+    "v": ("m/s", "body y velocity over the ground (inertial)"),
+    "w": ("m/s", "body z velocity over the ground (inertial)"),
+    "V_ground": ("m/s", "ground speed (horizontal speed over the ground)"),
+    "chi": ("rad", "ground track angle (direction of the velocity over the ground, from north)"),
+    "gamma": ("rad", "flight-path angle over the ground (positive climbing)"),
     "Ax": ("g", "specific force along body x (aero + thrust) in g"),
     "Ay": ("g", "specific force along body y in g"),
     "Az": ("g", "specific force along body z in g"),
@@ -33,7 +36,7 @@ SIGNALS: dict[str, tuple[str, str]] = {
     "qdot": ("rad/s2", "pitch angular acceleration"),
     "rdot": ("rad/s2", "yaw angular acceleration"),
     "rho": ("kg/m3", "air density (ISA)"),
-    "qbar": ("Pa", "dynamic pressure"),
+    "qbar": ("Pa", "dynamic pressure (of the air-relative speed)"),
     "de_trim": ("rad", "trim elevator deflection"),
     "thrust_trim": ("N", "trim thrust"),
     # airframe inputs / actuator outputs (applied, after the failure block)
@@ -49,6 +52,13 @@ SIGNALS: dict[str, tuple[str, str]] = {
     "de_cmd": ("rad", "commanded elevator deflection"),
     "da_cmd": ("rad", "commanded aileron deflection"),
     "dr_cmd": ("rad", "commanded rudder deflection"),
+    # wind outputs / airframe inputs
+    "wind_n": ("m/s", "wind: north velocity of the air mass over the ground"),
+    "wind_e": ("m/s", "wind: east velocity of the air mass over the ground"),
+    "wind_d": ("m/s", "wind: down velocity of the air mass over the ground (negative: updraft)"),
+    "p_g": ("rad/s", "rotational gust about body x (aerodynamic roll rate is p - p_g)"),
+    "q_g": ("rad/s", "rotational gust about body y (aerodynamic pitch rate is q - q_g)"),
+    "r_g": ("rad/s", "rotational gust about body z (aerodynamic yaw rate is r - r_g)"),
     # pilot commands
     "p_ref": ("rad/s", "pilot roll-rate command"),
     "q_ref": ("rad/s", "pilot pitch-rate command"),
@@ -89,10 +99,14 @@ DISCRETE: dict[str, tuple[str, str]] = {
 }
 
 # ---------------------------------------------------------------- roles: inputs and outputs
-AIRFRAME_INPUTS = ("de", "da", "dr", "thrust")
+WIND_OUTPUTS = ("wind_n", "wind_e", "wind_d", "p_g", "q_g", "r_g")
+WIND_INPUTS = ("h", "V", "psi")
+"""The wind instance reads the airframe's altitude, airspeed and heading (one step delayed)."""
+AIRFRAME_INPUTS = ("de", "da", "dr", "thrust") + WIND_OUTPUTS
+"""The six wind inputs default to 0 (still air) when no wind instance feeds them."""
 AIRFRAME_OUTPUTS = ("V", "alpha", "beta", "p", "q", "r", "phi", "theta", "psi", "h", "x_n", "y_e",
                     "u", "v", "w", "Ax", "Ay", "Az", "pdot", "qdot", "rdot", "rho", "qbar",
-                    "de_trim", "thrust_trim")
+                    "V_ground", "chi", "gamma", "de_trim", "thrust_trim")
 ACTUATOR_INPUTS = ("de_cmd", "da_cmd", "dr_cmd", "fail", "alpha")
 ACTUATOR_OUTPUTS = ("de", "da", "dr", "de_m", "da_m", "dr_m", "failed")
 IDENTIFIER_INPUTS = ("V", "alpha", "beta", "p", "q", "r", "pdot", "qdot", "rdot", "Ax", "Ay", "Az",
@@ -113,6 +127,7 @@ ROLES = {
     "actuators": (ACTUATOR_INPUTS, ACTUATOR_OUTPUTS),
     "identifier": (IDENTIFIER_INPUTS, IDENTIFIER_OUTPUTS),
     "controller": (CONTROLLER_INPUTS, CONTROLLER_OUTPUTS),
+    "wind": (WIND_INPUTS, WIND_OUTPUTS),
 }
 
 
@@ -134,6 +149,12 @@ def _connections() -> list[tuple[str, str, str, str]]:
 CONNECTIONS: tuple[tuple[str, str, str, str], ...] = tuple(_connections())
 """The system's connections. A controller input without a source here (p_ref, q_ref,
 beta_ref) and airframe.thrust are driven by the master's pilot program."""
+
+WIND_CONNECTIONS: tuple[tuple[str, str, str, str], ...] = (
+    tuple(("wind", s, "airframe", s) for s in WIND_OUTPUTS)
+    + tuple(("airframe", s, "wind", s) for s in WIND_INPUTS))
+"""The connections of a wind instance, added to CONNECTIONS only when a scenario has a wind
+(the default system flies in still air: the airframe's wind inputs keep their 0 start)."""
 
 PILOT_TARGETS = {"p_ref": ("controller", "p_ref"), "q_ref": ("controller", "q_ref"),
                  "beta_ref": ("controller", "beta_ref"), "thrust": ("airframe", "thrust")}
