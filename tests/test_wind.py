@@ -303,3 +303,41 @@ def test_discrete_gust_in_time_and_distance():
     assert max(abs(e) for e in east[:100]) == 0.0
     assert east[199] == pytest.approx(3.0, abs=1e-9)      # 1 s after the start: 90 m flown, the peak
     assert east[299] == pytest.approx(0.0, abs=1e-9)
+
+
+def _in_initialization(path, values: dict, read: list[str], switches: dict | None = None) -> list[float]:
+    """Set Boolean ``switches``, enter initialization, set Real ``values`` there (as the
+    master does), read ``read`` before and after exiting."""
+    import shutil
+
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+    md = read_model_description(str(path))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    unzipped = extract(str(path))
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipped, modelIdentifier=md.coSimulation.modelIdentifier,
+                    instanceName="init")
+    fmu.instantiate()
+    fmu.setupExperiment(startTime=0.0)
+    for name, on in (switches or {}).items():
+        fmu.setBoolean([vr[name]], [on])
+    fmu.enterInitializationMode()
+    fmu.setReal([vr[n] for n in values], list(values.values()))
+    during = fmu.getReal([vr[n] for n in read])
+    fmu.exitInitializationMode()
+    after = fmu.getReal([vr[n] for n in read])
+    fmu.terminate()
+    fmu.freeInstance()
+    shutil.rmtree(unzipped, ignore_errors=True)
+    return during + after
+
+
+def test_inputs_set_in_initialization_mode_restart_both_fmus(fmu_dir):
+    # the airframe re-trims relative to a wind that arrives in initialization mode
+    V, u, V_after, u_after = _in_initialization(fmu_dir / "Airframe.fmu", {"wind_n": -20.0}, ["V", "u"])
+    assert V == pytest.approx(90.0, abs=1e-9) and V_after == V
+    assert u == pytest.approx(90.0 * math.cos(0.0551) - 20.0 * math.cos(0.0551), abs=0.01) and u_after == u
+    # the wind restarts at the altitude that arrives in initialization mode (microburst at 400 ft)
+    h = 400 * FT
+    w, w_after = _in_initialization(fmu_dir / "Wind.fmu", {"h": h}, ["wind_d"], {"microburst": True})
+    assert w == pytest.approx(-40 * FT * profiles.log_profile(h), abs=1e-12) and w < -10.0 and w_after == w

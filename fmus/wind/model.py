@@ -178,9 +178,14 @@ class Dryden:
         V = V if V > self.airspeed_min else self.airspeed_min
         sc = turbulence.scales(h, self.W20, self.exceedance)
         b = self.span
-        tau_p = 4.0 * b / (math.pi * V)
-        return (lag(dt, sc.L_u / V), dryden2(dt, sc.L_v / V), dryden2(dt, sc.L_w / V), lag(dt, tau_p),
-                first_order_hold_lag(dt, tau_p), first_order_hold_lag(dt, 3.0 * b / (math.pi * V)), sc,
+        expm1 = math.expm1
+        eps_uv = dt * V / sc.L_u             # L_u = L_v in MIL-F-8785C
+        eps_w = dt * V / sc.L_w
+        eps_pq = dt * math.pi * V / (4.0 * b)
+        eps_r = dt * math.pi * V / (3.0 * b)
+        em_uv, em_w, em_pq, em_r = -expm1(-eps_uv), -expm1(-eps_w), -expm1(-eps_pq), -expm1(-eps_r)
+        return (lag(eps_uv, em_uv), dryden2(eps_uv, em_uv), dryden2(eps_w, em_w), lag(eps_pq, em_pq),
+                first_order_hold_lag(eps_pq, em_pq), first_order_hold_lag(eps_r, em_r), sc,
                 turbulence.sigma_p(sc.sigma_w, sc.L_w, b))
 
     def cached_coefficients(self, dt: float, h: float, V: float) -> tuple:
@@ -275,7 +280,8 @@ class WindModel:
                 self.turbulent = self._gate(self.dryden.step(dt, h_agl, V, n))
             if s.seed003_gust:
                 V_eff = V if V > s.airspeed_min else s.airspeed_min
-                a, b = lag(dt, 1.0 / profiles.seed003_gust_rate(h_agl, V_eff))
+                eps = dt * profiles.seed003_gust_rate(h_agl, V_eff)
+                a, b = lag(eps, -math.expm1(-eps))
                 self.x_seed003 = a * self.x_seed003 + b * n[4]
         if s.gust_amplitude != 0.0 and t >= s.gust_start - 1e-9 * dt:
             self.gust_distance += max(V, 0.0) * dt

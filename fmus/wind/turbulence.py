@@ -35,6 +35,7 @@ the altitude without jumps):
 from __future__ import annotations
 
 import math
+from bisect import bisect_left
 from typing import NamedTuple
 
 FT = 0.3048
@@ -79,15 +80,23 @@ class Scales(NamedTuple):
     sigma_w: float
 
 
+_new_tuple = tuple.__new__
+
+
+def _scales(L_u: float, L_v: float, L_w: float, sigma_u: float, sigma_v: float, sigma_w: float) -> Scales:
+    """A Scales built at tuple speed (the NamedTuple constructor is a Python-level call)."""
+    return _new_tuple(Scales, (L_u, L_v, L_w, sigma_u, sigma_v, sigma_w))
+
+
 def _table(h: float, xs: tuple[float, ...], ys: tuple[float, ...]) -> float:
     """Linear interpolation in a table, held constant outside it."""
-    if h <= xs[0]:
+    i = bisect_left(xs, h)
+    if i == 0:
         return ys[0]
-    for i in range(1, len(xs)):
-        if h <= xs[i]:
-            f = (h - xs[i - 1]) / (xs[i] - xs[i - 1])
-            return ys[i - 1] + f * (ys[i] - ys[i - 1])
-    return ys[-1]
+    if i == len(xs):
+        return ys[-1]
+    f = (h - xs[i - 1]) / (xs[i] - xs[i - 1])
+    return ys[i - 1] + f * (ys[i] - ys[i - 1])
 
 
 def high_altitude_sigma(h: float, exceedance: float) -> float:
@@ -102,7 +111,7 @@ def low_altitude_scales(h: float, W20: float) -> Scales:
     L_uv = FT * h_ft / k ** 1.2
     sigma_w = 0.1 * W20
     sigma_uv = sigma_w / k ** 0.4
-    return Scales(L_uv, L_uv, FT * h_ft, sigma_uv, sigma_uv, sigma_w)
+    return _scales(L_uv, L_uv, FT * h_ft, sigma_uv, sigma_uv, sigma_w)
 
 
 def scales(h: float, W20: float, exceedance: float) -> Scales:
@@ -111,13 +120,15 @@ def scales(h: float, W20: float, exceedance: float) -> Scales:
     if h <= LOW_ALTITUDE_TOP:
         return low_altitude_scales(h, W20)
     high_sigma = high_altitude_sigma(max(h, HIGH_ALTITUDE_BOTTOM), exceedance)
-    high = Scales(HIGH_ALTITUDE_SCALE, HIGH_ALTITUDE_SCALE, HIGH_ALTITUDE_SCALE,
-                  high_sigma, high_sigma, high_sigma)
     if h >= HIGH_ALTITUDE_BOTTOM:
-        return high
-    low = low_altitude_scales(LOW_ALTITUDE_TOP, W20)
+        return _scales(HIGH_ALTITUDE_SCALE, HIGH_ALTITUDE_SCALE, HIGH_ALTITUDE_SCALE,
+                       high_sigma, high_sigma, high_sigma)
+    # at 1000 ft the low-altitude model is isotropic: L = 1000 ft, sigma = sigma_w = 0.1 W20
     f = (h - LOW_ALTITUDE_TOP) / (HIGH_ALTITUDE_BOTTOM - LOW_ALTITUDE_TOP)
-    return Scales(*(lo + f * (hi - lo) for lo, hi in zip(low, high)))
+    L = LOW_ALTITUDE_TOP + f * (HIGH_ALTITUDE_SCALE - LOW_ALTITUDE_TOP)
+    sigma_low = 0.1 * W20
+    sigma = sigma_low + f * (high_sigma - sigma_low)
+    return _scales(L, L, L, sigma, sigma, sigma)
 
 
 def sigma_p(sigma_w: float, L_w: float, span: float) -> float:
@@ -128,10 +139,11 @@ def sigma_p(sigma_w: float, L_w: float, span: float) -> float:
 
 
 # ---------------------------------------------------------------- discretization at step dt
-def lag(dt: float, tau: float) -> tuple[float, float]:
+# Each function takes eps = dt / tau and em = 1 - exp(-eps) = -expm1(-eps) (computed once
+# per time constant by the caller; em keeps its precision for small eps).
+def lag(eps: float, em: float) -> tuple[float, float]:
     """(a, b) of the unit-variance first-order Gauss-Markov step y' = a y + b n."""
-    a = math.exp(-dt / tau)
-    return a, math.sqrt(-math.expm1(-2.0 * dt / tau))
+    return 1.0 - em, math.sqrt(em * (2.0 - em))
 
 
 STATIONARY_DRYDEN2 = (0.5, 0.25, 0.25)
@@ -139,19 +151,17 @@ STATIONARY_DRYDEN2 = (0.5, 0.25, 0.25)
 covariance a stationary start draws (x1, x2) from."""
 
 
-def dryden2(dt: float, tau: float) -> tuple[float, float, float, float]:
+def dryden2(eps: float, em: float) -> tuple[float, float, float, float]:
     """Step of the two-lag realisation of (1 + sqrt(3) tau s) / (1 + tau s)^2 with the white
     noise held over dt: x1' = a x1 + g1 n, x2' = a x2 + e x1 + g2 n (e = a dt / tau),
     y = C1 x1 + C2 x2, the noise gain scaled so that var(y) = 1 in the stationary state.
 
     Returns (a, e, g1, g2).
     """
-    eps = dt / tau
-    a = math.exp(-eps)
+    a = 1.0 - em
     e = eps * a
-    one_minus_a = -math.expm1(-eps)
-    gamma1, gamma2 = one_minus_a, one_minus_a - e
-    d = -math.expm1(-2.0 * eps)      # 1 - a^2
+    gamma1, gamma2 = em, em - e
+    d = em * (2.0 - em)      # 1 - a^2
     # stationary covariance for unit noise (discrete Lyapunov P = F P F^T + G G^T, F lower triangular)
     P11 = gamma1 * gamma1 / d
     P12 = (e * a * P11 + gamma1 * gamma2) / d
@@ -161,11 +171,11 @@ def dryden2(dt: float, tau: float) -> tuple[float, float, float, float]:
     return a, e, gamma1 * s, gamma2 * s
 
 
-def first_order_hold_lag(dt: float, tau: float) -> tuple[float, float, float]:
+def first_order_hold_lag(eps: float, em: float) -> tuple[float, float, float]:
     """(a, b0, b1) of the exact step of tau z' = -z + y for y linear between y_k and y_{k+1}:
     z_{k+1} = a z_k + b0 y_k + b1 y_{k+1}."""
-    a = math.exp(-dt / tau)
-    k = tau / dt * -math.expm1(-dt / tau)     # (tau / dt) (1 - a)
+    a = 1.0 - em
+    k = em / eps     # (tau / dt) (1 - a)
     return a, k - a, 1.0 - k
 
 

@@ -1,0 +1,96 @@
+"""Cost of the wind (issue Wind): Wind step against airframe step, in one run.
+
+    python benchmarks/wind_cost.py [--steps 20000]
+
+Prints, per communication step, the model-level cost of WindModel.step (moderate
+turbulence, descending so the coefficients are recomputed; and with coefficient_tolerance 0,
+recomputed every step) and of AirframeModel.step + output_values, and the same through fmpy
+(doStep + batched get/set of each FMU). Wall-clock ratios from one run on a shared machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+from ftfc.build import DEFAULT_OUT, build_all
+from ftfc_fmus.airframe.model import AirframeModel
+from ftfc_fmus.airframe.trim import trim
+from ftfc_fmus.wind.model import WindModel, WindSettings
+
+
+def per_step(fn, steps: int) -> float:
+    """Best of three: seconds per call of fn(k)."""
+    best = float("inf")
+    for _ in range(3):
+        t0 = time.perf_counter()
+        for k in range(steps):
+            fn(k)
+        best = min(best, (time.perf_counter() - t0) / steps)
+    return best
+
+
+def model_costs(steps: int) -> dict[str, float]:
+    model = AirframeModel()
+    t = trim(model, 2000.0, 90.0)
+    x = t.state()
+    wind = (1.0, 2.0, 0.5, 0.01, 0.01, 0.01)
+
+    def airframe(k):
+        model.output_values(model.step(x, t.de, 0.0, 0.0, t.thrust, 0.01, 1, wind), t.de, 0.0, 0.0, t.thrust, wind)
+
+    costs = {"airframe model step + outputs": per_step(airframe, steps)}
+    for label, tol in (("wind model step (default tolerance 1e-4)", 1e-4), ("wind model step (exact every step)", 0.0)):
+        w = WindModel(WindSettings(turbulence=2, coefficient_tolerance=tol))
+        w.start(0.0, 600.0, 80.0, 0.0)
+        costs[label] = per_step(lambda k, w=w: w.step(0.01 * k, 0.01, 600.0 - 0.04 * (k % 5000), 80.0, 0.0), steps)
+    return costs
+
+
+def fmu_cost(path, inputs: list[str], outputs: list[str], params: dict, steps: int) -> float:
+    md = read_model_description(str(path))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(path)), modelIdentifier=md.coSimulation.modelIdentifier,
+                    instanceName="bench")
+    fmu.instantiate()
+    fmu.setupExperiment(startTime=0.0)
+    for name, value in params.items():
+        fmu.setInteger([vr[name]], [value])
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    ins, outs = [vr[n] for n in inputs], [vr[n] for n in outputs]
+    values = [fmu.getReal([vr[n]])[0] for n in inputs]
+
+    def one(k):
+        fmu.setReal(ins, values)
+        fmu.doStep(0.01 * k, 0.01)
+        fmu.getReal(outs)
+
+    cost = per_step(one, steps)
+    fmu.terminate()
+    fmu.freeInstance()
+    return cost
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--steps", type=int, default=20000)
+    steps = ap.parse_args().steps
+    costs = model_costs(steps)
+    build_all(DEFAULT_OUT, log=lambda m: None)
+    from ftfc_fmus.common.contract import AIRFRAME_INPUTS, AIRFRAME_OUTPUTS, WIND_INPUTS, WIND_OUTPUTS
+    costs["Airframe.fmu doStep + get/set (fmpy)"] = fmu_cost(DEFAULT_OUT / "Airframe.fmu", list(AIRFRAME_INPUTS),
+                                                             list(AIRFRAME_OUTPUTS), {}, steps // 4)
+    costs["Wind.fmu doStep + get/set (fmpy)"] = fmu_cost(DEFAULT_OUT / "Wind.fmu", list(WIND_INPUTS),
+                                                         list(WIND_OUTPUTS), {"turbulence": 2}, steps // 4)
+    base = costs["airframe model step + outputs"]
+    for label, c in costs.items():
+        print(f"{label:45s} {c * 1e6:8.2f} us   {c / base:5.2f} x airframe model")
+    ratio = costs["Wind.fmu doStep + get/set (fmpy)"] / costs["Airframe.fmu doStep + get/set (fmpy)"]
+    print(f"Wind.fmu / Airframe.fmu per step through fmpy: {ratio:.2f}")
+
+
+if __name__ == "__main__":
+    main()
