@@ -156,6 +156,8 @@ class Dryden:
                  tolerance: float = 0.0) -> None:
         self.W20, self.exceedance, self.span, self.airspeed_min = W20, exceedance, span, airspeed_min
         self.tolerance = tolerance
+        self.gain_q = math.pi / (4.0 * span)     # q_g = gain_q sigma_w (lag(y_w) - y_w)
+        self.gain_r = math.pi / (3.0 * span)     # r_g = gain_r sigma_v (y_v - lag(y_v))
         self.x = [0.0] * 10     # xu, xv1, xv2, xw1, xw2, xp, zq, zr, yv, yw
         self._cached: tuple | None = None    # (dt, h, V, coefficients)
 
@@ -179,12 +181,17 @@ class Dryden:
         sc = turbulence.scales(h, self.W20, self.exceedance)
         b = self.span
         expm1 = math.expm1
-        eps_uv = dt * V / sc.L_u             # L_u = L_v in MIL-F-8785C
+        eps_u = dt * V / sc.L_u
         eps_w = dt * V / sc.L_w
-        eps_pq = dt * math.pi * V / (4.0 * b)
-        eps_r = dt * math.pi * V / (3.0 * b)
-        em_uv, em_w, em_pq, em_r = -expm1(-eps_uv), -expm1(-eps_w), -expm1(-eps_pq), -expm1(-eps_r)
-        return (lag(eps_uv, em_uv), dryden2(eps_uv, em_uv), dryden2(eps_w, em_w), lag(eps_pq, em_pq),
+        eps_pq = dt * V * self.gain_q      # dt / (4b / (pi V)): p_g and q_g share the time constant
+        eps_r = dt * V * self.gain_r
+        em_u, em_w, em_pq, em_r = -expm1(-eps_u), -expm1(-eps_w), -expm1(-eps_pq), -expm1(-eps_r)
+        if sc.L_v == sc.L_u:                # always in MIL-F-8785C
+            eps_v, em_v = eps_u, em_u
+        else:
+            eps_v = dt * V / sc.L_v
+            em_v = -expm1(-eps_v)
+        return (lag(eps_u, em_u), dryden2(eps_v, em_v), dryden2(eps_w, em_w), lag(eps_pq, em_pq),
                 first_order_hold_lag(eps_pq, em_pq), first_order_hold_lag(eps_r, em_r), sc,
                 turbulence.sigma_p(sc.sigma_w, sc.L_w, b))
 
@@ -219,9 +226,9 @@ class Dryden:
     def output(self, sc: turbulence.Scales, sp: float) -> tuple[float, ...]:
         """(u_g, v_g, w_g, p_g, q_g, r_g) of the current state with intensities sc, sigma_p sp."""
         xu, _, _, _, _, xp, zq, zr, yv, yw = self.x
-        b = self.span
-        return (sc.sigma_u * xu, sc.sigma_v * yv, sc.sigma_w * yw, sp * xp,
-                sc.sigma_w * math.pi / (4.0 * b) * (zq - yw), sc.sigma_v * math.pi / (3.0 * b) * (yv - zr))
+        L_u, L_v, L_w, sigma_u, sigma_v, sigma_w = sc
+        return (sigma_u * xu, sigma_v * yv, sigma_w * yw, sp * xp,
+                self.gain_q * sigma_w * (zq - yw), self.gain_r * sigma_v * (yv - zr))
 
     def output_at(self, h: float) -> tuple[float, ...]:
         """The outputs of the current state at height h [m AGL]."""

@@ -47,9 +47,8 @@ def turbulence_sample(settings: WindSettings, span: float, dt: float, n: int, h:
     yv[0], yw[0] = x0[8], x0[9]
     zq = _first_order(aq, q0 * yw[:-1] + q1 * yw[1:], x0[6])
     zr = _first_order(ar, r0 * yv[:-1] + r1 * yv[1:], x0[7])
-    b = span
     return {"u": sc.sigma_u * xu, "v": sc.sigma_v * yv, "w": sc.sigma_w * yw, "p": sp * xp,
-            "q": sc.sigma_w * np.pi / (4.0 * b) * (zq - yw), "r": sc.sigma_v * np.pi / (3.0 * b) * (yv - zr),
+            "q": dryden.gain_q * sc.sigma_w * (zq - yw), "r": dryden.gain_r * sc.sigma_v * (yv - zr),
             "scales": sc, "sigma_p": sp}
 
 
