@@ -341,3 +341,15 @@ def test_inputs_set_in_initialization_mode_restart_both_fmus(fmu_dir):
     h = 400 * FT
     w, w_after = _in_initialization(fmu_dir / "Wind.fmu", {"h": h}, ["wind_d"], {"microburst": True})
     assert w == pytest.approx(-40 * FT * profiles.log_profile(h), abs=1e-12) and w < -10.0 and w_after == w
+
+
+def test_seed003_gust_mean_and_spread_on_the_step_path():
+    # 100 m above ground, heading east: the gust is along +east; u_gc < 0 is a headwind (blowing west)
+    h, V = 100.0, 80.0
+    m = WindModel(WindSettings(seed003_gust=True, seed=9))
+    m.start(0.0, h, V, math.pi / 2)
+    east = np.array([m.step(0.02 * k, 0.02, h, V, math.pi / 2)[1] for k in range(60000)])
+    u_gc = profiles.seed003_mean_longitudinal(h, 20 * FT)
+    assert u_gc == pytest.approx(-20 * FT * (1 + math.log(h / FT / 510) / math.log(51)))
+    assert np.mean(east) == pytest.approx(u_gc, abs=0.05 * abs(u_gc))
+    assert np.std(east) == pytest.approx(0.2 * abs(u_gc), rel=0.10)
