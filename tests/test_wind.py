@@ -353,3 +353,14 @@ def test_seed003_gust_mean_and_spread_on_the_step_path():
     assert u_gc == pytest.approx(-20 * FT * (1 + math.log(h / FT / 510) / math.log(51)))
     assert np.mean(east) == pytest.approx(u_gc, abs=0.05 * abs(u_gc))
     assert np.std(east) == pytest.approx(0.2 * abs(u_gc), rel=0.10)
+
+
+def test_rotational_gust_signs_follow_the_gust_gradients():
+    # frozen field flown at V: d/dx = d/(V dt); q_g = -dw_g/dx and r_g = +dv_g/dx (lagged)
+    V = 85.0
+    s = turbulence_sample(WindSettings(turbulence=2, seed=1), SPAN, 0.01, 60000, 91.0, V)
+    n = 10                                    # centred difference over 0.2 s
+    dw_dx = (s["w"][2 * n:] - s["w"][:-2 * n]) / (2 * n * 0.01 * V)
+    dv_dx = (s["v"][2 * n:] - s["v"][:-2 * n]) / (2 * n * 0.01 * V)
+    assert np.corrcoef(s["q"][n:-n], -dw_dx)[0, 1] > 0.4
+    assert np.corrcoef(s["r"][n:-n], dv_dx)[0, 1] > 0.4
