@@ -268,7 +268,7 @@ class WindModel:
         if self.dryden is not None:
             self.dryden.start(initial)
             self.turbulent = self._gate(self.dryden.output_at(h_agl))
-        self.output = self.compose(h_agl, V, psi)
+        self.output = self.compose(h_agl, psi)
         return self.output
 
     def _gate(self, values: tuple[float, ...]) -> tuple[float, ...]:
@@ -293,10 +293,10 @@ class WindModel:
         if s.gust_amplitude != 0.0 and t >= s.gust_start - 1e-9 * dt:
             self.gust_distance += max(V, 0.0) * dt
         self.time = t + dt
-        self.output = self.compose(h_agl, V, psi)
+        self.output = self.compose(h_agl, psi)
         return self.output
 
-    def compose(self, h_agl: float, V: float, psi: float) -> tuple[float, ...]:
+    def compose(self, h_agl: float, psi: float) -> tuple[float, ...]:
         """The outputs from the current states at height h_agl [m], heading psi [rad]."""
         s = self.settings
         u, v, w, p, q, r = self.turbulent
