@@ -3,14 +3,19 @@
     python benchmarks/wind_cost.py [--steps 20000]
 
 Prints, per communication step, the model-level cost of WindModel.step (moderate
-turbulence, descending so the coefficients are recomputed; and with coefficient_tolerance 0,
-recomputed every step) and of AirframeModel.step + output_values, and the same through fmpy
-(doStep + batched get/set of each FMU). Wall-clock ratios from one run on a shared machine.
+turbulence, descending at 4 m/s through 600 m with the airspeed jittering as in turbulence:
+default tolerances; and with both tolerances 0, coefficients recomputed every step) and of
+AirframeModel.step + output_values, and the same through fmpy (doStep + batched get/set of
+each FMU). With --system, also the wall time of 60 s of the default system (airframe,
+actuators, identifier, PI controller) through the master without and with a wind instance
+(contract.WIND_CONNECTIONS added; the lead's scenario integration will do the same).
+Wall-clock ratios from one run on a shared machine.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import time
 
 from fmpy import extract, read_model_description
@@ -42,10 +47,16 @@ def model_costs(steps: int) -> dict[str, float]:
         model.output_values(model.step(x, t.de, 0.0, 0.0, t.thrust, 0.01, 1, wind), t.de, 0.0, 0.0, t.thrust, wind)
 
     costs = {"airframe model step + outputs": per_step(airframe, steps)}
-    for label, tol in (("wind model step (default tolerance 1e-4)", 1e-4), ("wind model step (exact every step)", 0.0)):
-        w = WindModel(WindSettings(turbulence=2, coefficient_tolerance=tol))
+    for label, exact in (("wind model step (default tolerances)", False), ("wind model step (exact every step)", True)):
+        tolerances = {"coefficient_tolerance": 0.0, "airspeed_tolerance": 0.0} if exact else {}
+        w = WindModel(WindSettings(turbulence=2, **tolerances))
         w.start(0.0, 600.0, 80.0, 0.0)
-        costs[label] = per_step(lambda k, w=w: w.step(0.01 * k, 0.01, 600.0 - 0.04 * (k % 5000), 80.0, 0.0), steps)
+
+        def wind_step(k, w=w):
+            V = 80.0 + 2.0 * math.sin(0.003 * k) + 0.1 * (k % 7 - 3)
+            w.step(0.01 * k, 0.01, 600.0 - 0.04 * (k % 5000), V, 0.0)
+
+        costs[label] = per_step(wind_step, steps)
     return costs
 
 
@@ -74,10 +85,44 @@ def fmu_cost(path, inputs: list[str], outputs: list[str], params: dict, steps: i
     return cost
 
 
+def system_wall_time(wind: dict | None, stop_time: float = 60.0) -> float:
+    """Seconds of ``run`` of the default system, with a wind instance of parameters ``wind``."""
+    from ftfc.cosim import CoSimulation
+    from ftfc.system import Component, default_system, prune_connections
+    from ftfc_fmus.common.contract import WIND_CONNECTIONS
+
+    system = default_system(DEFAULT_OUT)
+    if wind is not None:
+        system.components["wind"] = Component("wind", DEFAULT_OUT / "Wind.fmu", wind)
+        system.connections = list(system.connections) + list(WIND_CONNECTIONS)
+    prune_connections(system)
+    cosim = CoSimulation(system)
+    try:
+        cosim.initialize()
+        t0 = time.perf_counter()
+        cosim.run(stop_time, record=["airframe.alpha", "airframe.V", "airframe.h"])
+        return time.perf_counter() - t0
+    finally:
+        cosim.close()
+
+
+def system_costs() -> None:
+    """Print the default system's wall time without and with the wind, three times."""
+    for _ in range(3):
+        still = system_wall_time(None)
+        turbulent = system_wall_time({"turbulence": 2, "seed": 3, "wind_speed": 10.0})
+        mean = system_wall_time({"wind_speed": 10.0})
+        print(f"60 s of the default system: still air {still:.3f} s; with Wind.fmu, moderate turbulence and "
+              f"mean wind {turbulent:.3f} s (x{turbulent / still:.3f}); mean wind only {mean:.3f} s "
+              f"(x{mean / still:.3f})")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=20000)
-    steps = ap.parse_args().steps
+    ap.add_argument("--system", action="store_true", help="also time the default system with and without wind")
+    args = ap.parse_args()
+    steps = args.steps
     costs = model_costs(steps)
     build_all(DEFAULT_OUT, log=lambda m: None)
     from ftfc_fmus.common.contract import AIRFRAME_INPUTS, AIRFRAME_OUTPUTS, WIND_INPUTS, WIND_OUTPUTS
@@ -90,6 +135,8 @@ def main() -> None:
         print(f"{label:45s} {c * 1e6:8.2f} us   {c / base:5.2f} x airframe model")
     ratio = costs["Wind.fmu doStep + get/set (fmpy)"] / costs["Airframe.fmu doStep + get/set (fmpy)"]
     print(f"Wind.fmu / Airframe.fmu per step through fmpy: {ratio:.2f}")
+    if args.system:
+        system_costs()
 
 
 if __name__ == "__main__":

@@ -189,7 +189,7 @@ def _model_run(steps: int = 600, **kw) -> np.ndarray:
 
 
 def test_vectorised_path_equals_the_step_path():
-    s = WindSettings(turbulence=3, seed=5, coefficient_tolerance=0.0)
+    s = WindSettings(turbulence=3, seed=5, coefficient_tolerance=0.0, airspeed_tolerance=0.0)
     m = WindModel(s)
     m.start(0.0, 120.0, 75.0, 0.0)
     steps = [m.dryden.output_at(120.0)]
@@ -211,7 +211,7 @@ def test_same_seed_bit_identical_other_seed_differs():
 
 
 def test_a_channel_switched_off_changes_no_other():
-    full = _model_run(turbulence=2, seed=3, coefficient_tolerance=0.0)
+    full = _model_run(turbulence=2, seed=3, coefficient_tolerance=0.0, airspeed_tolerance=0.0)
     no_p = _model_run(turbulence=2, seed=3, coefficient_tolerance=0.0, turbulence_p=False)
     no_w = _model_run(turbulence=2, seed=3, coefficient_tolerance=0.0, turbulence_w=False, turbulence_q=False)
     assert np.all(no_p[:, 3] == 0.0) and no_p[:, [0, 1, 2, 4, 5]].tobytes() == full[:, [0, 1, 2, 4, 5]].tobytes()

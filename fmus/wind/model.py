@@ -67,9 +67,11 @@ class WindSettings:
     turbulence_q: bool = param(True, None, "rotational gust q_g on")
     turbulence_r: bool = param(True, None, "rotational gust r_g on")
     airspeed_min: float = param(10.0, "m/s", "airspeed below which the turbulence time scales use this value")
-    coefficient_tolerance: float = param(1e-4, "1", "the turbulence filter coefficients and intensities are "
-                                         "recomputed when h or V moved by more than this relative amount "
+    coefficient_tolerance: float = param(1e-3, "1", "the turbulence filter coefficients and intensities are "
+                                         "recomputed when h moved by more than this relative amount "
                                          "(0: every step)")
+    airspeed_tolerance: float = param(1.0, "m/s", "... or when V moved by more than this (the frozen-field "
+                                      "speed; 0: every step)")
     gust_amplitude: float = param(0.0, "m/s", "1 - cos discrete gust amplitude (0: no gust)")
     gust_length: float = param(100.0, "m", "1 - cos gust length d_m (distance flown to the peak)")
     gust_start: float = param(0.0, "s", "time the discrete gust starts")
@@ -98,6 +100,7 @@ class WindSettings:
              and (self.turbulence_W20 == 0.0 or self.turbulence > 0), "must be >= 0 (and needs turbulence 1-3)"),
             ("airspeed_min", 0.0 < self.airspeed_min < math.inf, "must be positive"),
             ("coefficient_tolerance", 0.0 <= self.coefficient_tolerance <= 0.01, "must be in [0, 0.01]"),
+            ("airspeed_tolerance", 0.0 <= self.airspeed_tolerance <= 5.0, "must be in [0, 5] m/s"),
             ("gust_amplitude", math.isfinite(self.gust_amplitude), "must be finite"),
             ("gust_length", 0.0 < self.gust_length < math.inf, "must be positive"),
             ("gust_start", math.isfinite(self.gust_start), "must be finite"),
@@ -153,9 +156,10 @@ class Dryden:
     """
 
     def __init__(self, W20: float, exceedance: float, span: float, airspeed_min: float,
-                 tolerance: float = 0.0) -> None:
+                 tolerance: float = 0.0, airspeed_tolerance: float = 0.0) -> None:
         self.W20, self.exceedance, self.span, self.airspeed_min = W20, exceedance, span, airspeed_min
         self.tolerance = tolerance
+        self.airspeed_tolerance = airspeed_tolerance
         self.gain_q = math.pi / (4.0 * span)     # q_g = gain_q sigma_w (lag(y_w) - y_w)
         self.gain_r = math.pi / (3.0 * span)     # r_g = gain_r sigma_v (y_v - lag(y_v))
         self.x = [0.0] * 10     # xu, xv1, xv2, xw1, xw2, xp, zq, zr, yv, yw
@@ -196,12 +200,12 @@ class Dryden:
                 turbulence.sigma_p(sc.sigma_w, sc.L_w, b))
 
     def cached_coefficients(self, dt: float, h: float, V: float) -> tuple:
-        """``coefficients``, reused while dt is the same and h [m] and V [m/s] are within the
-        relative ``tolerance`` (h: of max(h, 10 ft)) of the values they were computed at."""
+        """``coefficients``, reused while dt is the same, h [m] is within the relative
+        ``tolerance`` of max(h, 10 ft) and V within ``airspeed_tolerance`` [m/s] of the values
+        they were computed at."""
         c = self._cached
-        tol = self.tolerance
-        if (c is None or dt != c[0] or abs(h - c[1]) > tol * max(c[1], turbulence.MIN_HEIGHT)
-                or abs(V - c[2]) > tol * c[2]):
+        if (c is None or dt != c[0] or abs(h - c[1]) > self.tolerance * max(c[1], turbulence.MIN_HEIGHT)
+                or abs(V - c[2]) > self.airspeed_tolerance):
             c = self._cached = (dt, h, V, self.coefficients(dt, h, V))
         return c[3]
 
@@ -243,8 +247,8 @@ class WindModel:
         self.settings = settings
         self.span = citation().b if span is None else span
         s = settings
-        self.dryden = (Dryden(s.W20, s.exceedance, self.span, s.airspeed_min, s.coefficient_tolerance)
-                       if s.turbulence else None)
+        self.dryden = (Dryden(s.W20, s.exceedance, self.span, s.airspeed_min, s.coefficient_tolerance,
+                              s.airspeed_tolerance) if s.turbulence else None)
         self._enabled = (s.turbulence_u, s.turbulence_v, s.turbulence_w,
                          s.turbulence_p, s.turbulence_q, s.turbulence_r)
         self._all_enabled = all(self._enabled)

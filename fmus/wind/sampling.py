@@ -29,7 +29,7 @@ def turbulence_sample(settings: WindSettings, span: float, dt: float, n: int, h:
     """u_g, v_g, w_g [m/s], p_g, q_g, r_g [rad/s] at times 0, dt, ..., n dt, height h [m AGL]
     and airspeed V [m/s], of a wind instance with ``settings`` (channel switches ignored)."""
     noise = Noise(settings.seed)
-    dryden = Dryden(settings.W20, settings.exceedance, span, settings.airspeed_min, settings.coefficient_tolerance)
+    dryden = Dryden(settings.W20, settings.exceedance, span, settings.airspeed_min)
     dryden.start(noise.initial(2))
     x0 = dryden.x
     draws = np.column_stack([g.standard_normal(n) for g in noise.generators])
