@@ -81,6 +81,7 @@ FMUS: tuple[FmuSpec, ...] = (
     FmuSpec("ControllerINDI", "controller.fmu_indi", ("controller", "airframe")),
     FmuSpec("ControllerSAMI", "controller.fmu_sami", ("controller", "airframe")),
     FmuSpec("ControllerANSC", "controller.fmu_ansc", ("controller", "airframe")),
+    FmuSpec("Wind", "wind.fmu", ("wind",)),
 )
 """Every FMU of the project. The adapter module defines a class named like the identifier."""
 
