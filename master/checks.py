@@ -21,6 +21,7 @@ REQUIRED_OUTPUTS = {
     "actuators": ("de", "da", "dr", "de_m", "da_m", "dr_m"),
     "identifier": (),
     "controller": ROLES["controller"][1],
+    "wind": ROLES["wind"][1],
 }
 """Outputs an FMU must have to serve a role (a controller: de_cmd, da_cmd, dr_cmd)."""
 

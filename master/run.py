@@ -29,6 +29,7 @@ from .system import (
     INIT_BINDINGS,
     Component,
     System,
+    add_wind,
     coupling_order,
     default_system,
     prune_connections,
@@ -59,6 +60,8 @@ def make_system(scenario: Scenario, fmu_dir: Path, controller: str | None = None
                 raise FtfcError(f"{scenario.system}: system has no instance 'controller' to swap")
             system.components["controller"] = Component(
                 "controller", resolve_controller(ctrl, fmu_dir), system.components["controller"].parameters)
+    if scenario.wind is not None:
+        add_wind(system, fmu_dir)
     prune_connections(system)
     return system
 
@@ -112,7 +115,7 @@ def run_scenario(scenario: Scenario | str | Path, *, controller: str | None = No
     h = sc.step_size if step_size is None else step_size
     t_stop = sc.stop_time if stop_time is None else stop_time
     system = make_system(sc, fmu_dir, controller)
-    params = {**sc.parameters, **sc.actuator_parameters(), **(parameters or {})}
+    params = {**sc.parameters, **sc.actuator_parameters(), **sc.wind_parameters(), **(parameters or {})}
     record_every = 1
     if sc.record_interval is not None:
         ratio = sc.record_interval / h

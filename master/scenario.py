@@ -16,6 +16,10 @@ from pathlib import Path
 from typing import Any
 
 from ftfc_fmus.actuators.model import FAILURE_MODE_NAMES, SURFACE_NAMES
+from ftfc_fmus.common.parameters import parameters_of
+from ftfc_fmus.common.units import DEG
+from ftfc_fmus.wind.model import WindSettings
+from ftfc_fmus.wind.turbulence import INTENSITY_NAMES
 
 from .cosim import COUPLINGS
 from .errors import FtfcError
@@ -29,8 +33,14 @@ FAILURE_PREFIXED = ("mode", "surface", "offset", "share", "factor", "time")
 FAILURE_OPTIONS = ("lock_at_angle", "lock_angle", "runaway_rate", "float_gain", "float_share")
 FAILURE_KEYS = {*FAILURE_PREFIXED, *FAILURE_OPTIONS}
 
-TOP_KEYS = {"name", "description", "system", "controller", "stop_time", "step_size", "coupling", "order",
-            "multirate", "reference_tau", "parameters", "failure", "record", "pilot"}
+TOP_KEYS = {"name", "description", "extends", "system", "controller", "stop_time", "step_size", "coupling", "order",
+            "multirate", "reference_tau", "parameters", "failure", "wind", "record", "pilot"}
+WIND_PARAMETERS = parameters_of(WindSettings)
+"""The keys of a ``[wind]`` table: the Wind FMU's parameters (``ftfc_fmus.wind.model``)."""
+WIND_NAMED = {"turbulence": {"none": 0, **{name: i for i, name in INTENSITY_NAMES.items()}},
+              "gust_axis": {"longitudinal": 1, "lateral": 2, "vertical": 3},
+              "wind_profile": {"uniform": 0, "seed003": 1}}
+"""Integer wind parameters that a scenario may also give by name."""
 RECORD_KEYS = {"interval", "signals"}
 
 
@@ -52,6 +62,8 @@ class Scenario:
     parameters: dict[str, Any] = field(default_factory=dict)
     failure: dict[str, Any] = field(default_factory=dict)
     failure_time: float | None = None
+    wind: dict[str, Any] | None = None
+    """The Wind FMU's parameter values (None: no wind instance, still air)."""
     record_interval: float | None = None
     record_signals: list[str] | None = None
     pilot: dict[str, Program] = field(default_factory=default_programs)
@@ -62,6 +74,10 @@ class Scenario:
         time map to failure_<key>; the mode options lock_at_angle, lock_angle, runaway_rate,
         float_gain, float_share keep their names)."""
         return {f"actuators.{'failure_' + k if k in FAILURE_PREFIXED else k}": v for k, v in self.failure.items()}
+
+    def wind_parameters(self) -> dict[str, Any]:
+        """The wind as Wind FMU parameter values (``wind.<name>``); {} without a wind."""
+        return {f"wind.{k}": v for k, v in (self.wind or {}).items()}
 
 
 def _number(value: Any, where: str, positive: bool = False, allow_zero: bool = True) -> float:
@@ -78,12 +94,10 @@ def _unknown(keys, allowed, where: str) -> None:
         raise FtfcError(f"{where}: unknown key {extra[0]!r} (allowed: {', '.join(sorted(allowed))})")
 
 
-def load_scenario(path: str | Path) -> Scenario:
-    """Read and check a scenario file."""
-    path = Path(path)
+def _read_toml(path: Path) -> dict[str, Any]:
     try:
         with open(path, "rb") as f:
-            raw = tomllib.load(f)
+            return tomllib.load(f)
     except FileNotFoundError:
         raise FtfcError(f"{path}: no such scenario file") from None
     except IsADirectoryError:
@@ -94,7 +108,37 @@ def load_scenario(path: str | Path) -> Scenario:
         raise FtfcError(f"{path}: TOML syntax error: {exc}") from None
     except UnicodeDecodeError:
         raise FtfcError(f"{path}: not a text (UTF-8) TOML file") from None
-    return scenario_from_dict(raw, str(path), base=path.parent)
+
+
+def _merged(base: dict[str, Any], override: dict[str, Any]) -> dict[str, Any]:
+    """``base`` with ``override`` on top, table by table (a value or list replaces)."""
+    out = dict(base)
+    for key, value in override.items():
+        out[key] = _merged(out[key], value) if isinstance(value, dict) and isinstance(out.get(key), dict) else value
+    return out
+
+
+def _read_with_bases(path: Path, seen: tuple[Path, ...] = ()) -> dict[str, Any]:
+    """A scenario file's table, on top of the file its ``extends`` names (relative to it)."""
+    raw = _read_toml(path)
+    if "extends" not in raw:
+        return raw
+    base = raw.pop("extends")
+    if not isinstance(base, str):
+        raise FtfcError(f"{path}: extends = {base!r}: expected the path of a scenario file")
+    base_path = (path.parent / base).resolve()
+    if base_path in seen or base_path == path.resolve():
+        raise FtfcError(f"{path}: extends = {base!r}: the files extend each other in a circle")
+    parent = _read_with_bases(base_path, (*seen, path.resolve()))
+    parent.pop("name", None)
+    parent.pop("description", None)
+    return _merged(parent, raw)
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and check a scenario file (with the file it ``extends``, if any)."""
+    path = Path(path)
+    return scenario_from_dict(_read_with_bases(path), str(path), base=path.parent)
 
 
 def scenario_from_dict(raw: dict[str, Any], source: str = "<scenario>", base: Path | None = None) -> Scenario:
@@ -142,6 +186,7 @@ def scenario_from_dict(raw: dict[str, Any], source: str = "<scenario>", base: Pa
             raise FtfcError(f"{source}: parameters.\"{key}\" = {value!r}: expected a number or boolean")
     sc.parameters = dict(params)
     _failure(sc, raw.get("failure"), source)
+    _wind(sc, raw.get("wind"), source)
     _record(sc, raw.get("record"), source)
     _pilot(sc, raw.get("pilot"), source)
     return sc
@@ -193,6 +238,38 @@ def _failure(sc: Scenario, spec: Any, source: str) -> None:
             raise FtfcError(f"{where}.time = {spec['time']!r}: must be >= 0 s")
         sc.failure_time = float(out["time"])
     sc.failure = out
+
+
+def _wind_value(key: str, value: Any, where: str) -> Any:
+    """One ``[wind]`` value checked against the Wind FMU parameter ``key``'s type."""
+    kind = WIND_PARAMETERS[key].kind
+    if key in WIND_NAMED and isinstance(value, str):
+        return _named(value, WIND_NAMED[key], f"{where}.{key}", key.replace("_", " "))
+    if kind == "Boolean":
+        if not isinstance(value, bool):
+            raise FtfcError(f"{where}.{key} = {value!r}: expected true or false")
+        return value
+    if kind == "Integer":
+        if isinstance(value, bool) or not isinstance(value, int):
+            names = f" or one of {', '.join(WIND_NAMED[key])}" if key in WIND_NAMED else ""
+            raise FtfcError(f"{where}.{key} = {value!r}: expected an integer{names}")
+        return value
+    return _number(value, f"{where}.{key}")
+
+
+def _wind(sc: Scenario, spec: Any, source: str) -> None:
+    where = f"{source}: wind"
+    if not _section(spec, where, {*WIND_PARAMETERS, "wind_from_deg"}):
+        return
+    if "wind_from" in spec and "wind_from_deg" in spec:
+        raise FtfcError(f"{where}: give only one of wind_from, wind_from_deg")
+    out: dict[str, Any] = {}
+    for key, value in spec.items():
+        if key == "wind_from_deg":
+            out["wind_from"] = _number(value, f"{where}.{key}") * DEG
+        else:
+            out[key] = _wind_value(key, value, where)
+    sc.wind = out
 
 
 def _record(sc: Scenario, spec: Any, source: str) -> None:

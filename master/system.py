@@ -21,7 +21,7 @@ from pathlib import Path
 from xml.etree import ElementTree as ET
 
 from fmpy import read_model_description
-from ftfc_fmus.common.contract import CONNECTIONS, ROLES
+from ftfc_fmus.common.contract import CONNECTIONS, ROLES, WIND_CONNECTIONS
 
 from .build import FMUS
 from .errors import FtfcError
@@ -101,6 +101,17 @@ def default_parameters() -> dict[str, dict[str, float | int | bool]]:
     t = default_trim()
     return {"airframe": {"h0": ac.trim_altitude, "V0": ac.trim_airspeed, "psi0": ac.trim_heading},
             "actuators": {"de0": t.de, "failure_mode": 0, "failure_time": -1.0}}
+
+
+def add_wind(system: System, fmu_dir: Path) -> None:
+    """Give a system the wind instance (Wind.fmu from ``fmu_dir``) and its connections to the
+    airframe (``contract.WIND_CONNECTIONS``); without it the airframe flies in still air."""
+    if "wind" in system.components:
+        return
+    if "airframe" not in system.components:
+        raise FtfcError(f"system {system.name}: a wind needs an instance 'airframe' to blow on")
+    system.components["wind"] = Component("wind", fmu_dir / "Wind.fmu")
+    system.connections = list(system.connections) + list(WIND_CONNECTIONS)
 
 
 def write_default_ssp(fmu_dir: Path, path: Path, controller: str = "PI") -> Path:
