@@ -86,7 +86,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_campaign(args: argparse.Namespace) -> int:
-    from .study.campaign import CampaignSettings, MonteCarloSettings, run_campaign
+    from .study.campaign import CampaignSettings, MonteCarloSettings, TurbulenceSettings, run_campaign
 
     mc = None
     if args.monte_carlo:
@@ -95,7 +95,19 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
         mc = MonteCarloSettings(**{k: tuple(v) for k, v in given.items() if v is not None})
     if args.stop_time is not None and not 0.0 < args.stop_time < math.inf:
         raise FtfcError(f"--stop-time {args.stop_time}: must be a positive finite time [s]")
-    settings = CampaignSettings(coupling_study=not args.no_coupling_study, monte_carlo=mc,
+    turbulence = None
+    if args.turbulence:
+        levels = tuple(x.strip() for x in args.turbulence.split(","))
+        bad = [x for x in levels if x not in ("light", "moderate", "severe")]
+        if bad:
+            raise FtfcError(f"--turbulence {args.turbulence!r}: {bad[0]!r} is not light, moderate or severe")
+        seeds = _numbers("--seeds", args.seeds) if args.seeds else [1.0, 2.0, 3.0]
+        if not all(s == int(s) for s in seeds):
+            raise FtfcError(f"--seeds {args.seeds!r}: expected comma-separated whole numbers")
+        turbulence = TurbulenceSettings(intensities=levels, seeds=tuple(int(s) for s in seeds))
+    elif args.seeds:
+        raise FtfcError("--seeds: only with --turbulence")
+    settings = CampaignSettings(coupling_study=not args.no_coupling_study, monte_carlo=mc, turbulence=turbulence,
                                 stop_time=args.stop_time, fmu_dir=Path(args.fmu_dir))
     if args.workers is not None and args.workers < 1:
         raise FtfcError(f"--workers {args.workers}: must be at least 1")
@@ -160,6 +172,9 @@ def make_parser() -> argparse.ArgumentParser:
                    help="also sweep hardover offset x failure time x controller")
     p.add_argument("--mc-offsets", dest="mc_offsets", help="comma-separated offsets [rad] (default -0.35..0.35)")
     p.add_argument("--mc-times", dest="mc_times", help="comma-separated failure times [s] (default: scenario's)")
+    p.add_argument("--turbulence", help="also fly the failure in Dryden turbulence of these intensities, "
+                   "e.g. light,moderate (every controller, each seed of --seeds)")
+    p.add_argument("--seeds", help="comma-separated turbulence seeds (default 1,2,3)")
     p.add_argument("--stop-time", type=float, dest="stop_time", help="shorten every run (for a quick look)")
     p.add_argument("--fmu-dir", default=str(DEFAULT_OUT), dest="fmu_dir")
     p.add_argument("--quiet", action="store_true")

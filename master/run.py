@@ -10,6 +10,7 @@ The FMUs are built first if they are missing or out of date (``ftfc.build``).
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -23,7 +24,7 @@ from .cosim import CoSimulation, Results, SimulationError
 from .errors import FtfcError
 from .pilot import Pilot
 from .results import write_csv, write_plots, write_summary
-from .scenario import Scenario, load_scenario
+from .scenario import Scenario, check_wind, load_scenario
 from .study.metrics import compute_metrics
 from .system import (
     INIT_BINDINGS,
@@ -100,15 +101,19 @@ def run_scenario(scenario: Scenario | str | Path, *, controller: str | None = No
                  stop_time: float | None = None, step_size: float | None = None,
                  parameters: dict[str, Any] | None = None, fmu_dir: str | Path = DEFAULT_OUT,
                  build: bool = True, quiet: bool = True, plots: bool = True,
-                 record: list[str] | None = None) -> Run:
+                 record: list[str] | None = None, wind: dict[str, Any] | None = None) -> Run:
     """Build if needed, run ``scenario``, write results.csv/summary.json/plots into ``out``.
 
-    ``record`` (a list of ``instance.variable``) replaces the scenario's record.signals.
+    ``record`` (a list of ``instance.variable``) replaces the scenario's record.signals;
+    ``wind`` (keys of a ``[wind]`` table) goes on top of the scenario's wind, and gives a
+    scenario without one the wind instance.
 
     A run that stops early (NaN, FMU error) still writes what was recorded, then raises
     SimulationError.
     """
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    if wind is not None:
+        sc = dataclasses.replace(sc, wind={**(sc.wind or {}), **check_wind(wind)})
     fmu_dir = Path(fmu_dir)
     if build and sc.system == "default":
         build_project(fmu_dir, log=(lambda m: None) if quiet else print)
@@ -116,26 +121,16 @@ def run_scenario(scenario: Scenario | str | Path, *, controller: str | None = No
     t_stop = sc.stop_time if stop_time is None else stop_time
     system = make_system(sc, fmu_dir, controller)
     params = {**sc.parameters, **sc.actuator_parameters(), **sc.wind_parameters(), **(parameters or {})}
-    record_every = 1
-    if sc.record_interval is not None:
-        ratio = sc.record_interval / h
-        record_every = int(round(ratio))
-        if record_every < 1 or abs(ratio - record_every) > 1e-9:
-            raise FtfcError(f"{sc.source}: record.interval = {sc.record_interval}: must be a whole multiple "
-                            f"of the step size {h}")
+    record_every = _record_every(sc, h)
     signals = record if record is not None else sc.record_signals
-    out_dir = Path(out) if out is not None else None
-    if out_dir is not None:   # before the FMUs are loaded: nothing to free if it fails
-        try:
-            out_dir.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            raise FtfcError(f"output folder {out_dir}: cannot be created ({exc.strerror})") from None
+    out_dir = _output_folder(out)    # before the FMUs are loaded: nothing to free if it fails
     sim = cosimulation(system, step_size=h, coupling=coupling or sc.coupling, order=sc.order,
                        multirate=sc.multirate, parameters=params, pilot=Pilot(sc.pilot), record=signals)
     summary: dict[str, Any] = {"scenario": sc.name, "source": sc.source, "description": sc.description,
                                "controller": str(system.components["controller"].fmu)
                                if "controller" in system.components else None,
-                               "parameters": params, "failure": sc.failure, "reference_tau": sc.reference_tau}
+                               "parameters": params, "failure": sc.failure, "wind": sc.wind,
+                               "reference_tau": sc.reference_tau}
     try:
         with sim:
             try:
@@ -153,6 +148,30 @@ def run_scenario(scenario: Scenario | str | Path, *, controller: str | None = No
     summary.update(run_metrics(results, sc))
     _write(results, summary, out_dir, sc, plots)
     return Run(sc, results, summary, out_dir)
+
+
+def _record_every(sc: Scenario, h: float) -> int:
+    """Steps between recorded rows: the scenario's record.interval over the step ``h``."""
+    if sc.record_interval is None:
+        return 1
+    ratio = sc.record_interval / h
+    every = int(round(ratio))
+    if every < 1 or abs(ratio - every) > 1e-9:
+        raise FtfcError(f"{sc.source}: record.interval = {sc.record_interval}: must be a whole multiple "
+                        f"of the step size {h}")
+    return every
+
+
+def _output_folder(out: str | Path | None) -> Path | None:
+    """The output folder, made (one-line error if it cannot be)."""
+    if out is None:
+        return None
+    folder = Path(out)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise FtfcError(f"output folder {folder}: cannot be created ({exc.strerror})") from None
+    return folder
 
 
 def run_metrics(results: Results, scenario: Scenario) -> dict[str, Any]:

@@ -259,8 +259,14 @@ def _wind_value(key: str, value: Any, where: str) -> Any:
 
 def _wind(sc: Scenario, spec: Any, source: str) -> None:
     where = f"{source}: wind"
-    if not _section(spec, where, {*WIND_PARAMETERS, "wind_from_deg"}):
-        return
+    if _section(spec, where, {*WIND_PARAMETERS, "wind_from_deg"}):
+        sc.wind = check_wind(spec, where)
+
+
+def check_wind(spec: dict[str, Any], where: str = "wind") -> dict[str, Any]:
+    """A ``[wind]`` table as Wind FMU parameter values (names and degrees converted); one-line
+    errors name ``where`` and the key."""
+    _unknown(spec, {*WIND_PARAMETERS, "wind_from_deg"}, where)
     if "wind_from" in spec and "wind_from_deg" in spec:
         raise FtfcError(f"{where}: give only one of wind_from, wind_from_deg")
     out: dict[str, Any] = {}
@@ -269,7 +275,7 @@ def _wind(sc: Scenario, spec: Any, source: str) -> None:
             out["wind_from"] = _number(value, f"{where}.{key}") * DEG
         else:
             out[key] = _wind_value(key, value, where)
-    sc.wind = out
+    return out
 
 
 def _record(sc: Scenario, spec: Any, source: str) -> None:

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from ftfc.results import read_csv
-from ftfc.study.campaign import CampaignSettings, MonteCarloSettings, run_campaign
+from ftfc.study.campaign import CampaignSettings, MonteCarloSettings, TurbulenceSettings, run_campaign
 from ftfc.study.executor import LocalExecutor, run_jobs
 from ftfc.study.jobs import RunJob
 from ftfc.study.metrics import compute_metrics
@@ -28,7 +28,9 @@ def _settings(fmu_dir: Path, **kw) -> CampaignSettings:
 def local(fmu_dir, tmp_path_factory):
     out = tmp_path_factory.mktemp("campaign")
     mc = MonteCarloSettings(offsets=(0.1,), controllers=("PI",))
-    state = run_campaign(out, workers=2, settings=_settings(fmu_dir, monte_carlo=mc), log=lambda m: None)
+    turbulence = TurbulenceSettings(intensities=("light",), seeds=(1, 2))
+    state = run_campaign(out, workers=2, settings=_settings(fmu_dir, monte_carlo=mc, turbulence=turbulence),
+                         log=lambda m: None)
     return out, state
 
 
@@ -125,3 +127,17 @@ def test_settling_time_is_when_the_estimate_enters_the_band_for_good():
     assert settling_time(t, est, 1.0, after=2.0) is None
 
 
+
+
+def test_the_failure_in_turbulence_has_mean_and_spread_over_the_seeds(local):
+    out, state = local
+    runs = list(state.turbulence.values())
+    assert len(runs) == 2 * len(state.controllers)
+    page = (out / "index.html").read_text()
+    assert "The failure in turbulence" in page
+    for ctrl in state.controllers:
+        mine = [r["metrics"]["rms_p_error_after"] for r in runs if r["controller"] == ctrl]
+        assert len(mine) == 2 and mine[0] != mine[1]           # two seeds, two samples of turbulence
+        mean = np.mean(mine) / (np.pi / 180.0)
+        spread = np.std(mine, ddof=1) / (np.pi / 180.0)
+        assert f"<td>{ctrl}</td><td>light</td><td>2</td><td>{mean:.2f} ± {spread:.2f}</td>" in page

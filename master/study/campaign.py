@@ -14,9 +14,11 @@ Stages (jobs run in parallel on local processes or a Dask cluster, ``ftfc.study.
    finished;
 4. the coupling study: each controller on the failure scenario under Gauss-Seidel at 0.01 s and
    Jacobi and Gauss-Seidel at 0.005 s (the runs of stage 3 give Jacobi at 0.01 s);
-5. optionally a Monte Carlo sweep of the hardover offset, failure time and controller, each
+5. optionally the failure in turbulence: every controller on the failure scenario in
+   Dryden turbulence of the given intensities (Wind.fmu), over several seeds;
+6. optionally a Monte Carlo sweep of the hardover offset, failure time and controller, each
    run scored controllable or not (``jobs.controllable``);
-6. the report (``ftfc.study.report``): DIR/index.html with figures, tables and metrics.csv/json.
+7. the report (``ftfc.study.report``): DIR/index.html with figures, tables and metrics.csv/json.
 
 Progress is printed as jobs finish; a failed job is reported and the others still complete.
 """
@@ -63,6 +65,14 @@ class MonteCarloSettings:
     controllers: tuple[str, ...] = tuple(CONTROLLERS)
 
 
+@dataclass(frozen=True)
+class TurbulenceSettings:
+    """The failure in turbulence: intensities (light, moderate, severe) x seeds x controllers."""
+
+    intensities: tuple[str, ...] = ("light", "moderate")
+    seeds: tuple[int, ...] = (1, 2, 3)
+
+
 @dataclass
 class CampaignSettings:
     """What the campaign runs; defaults are the study of seed 000."""
@@ -74,6 +84,7 @@ class CampaignSettings:
     monitors: tuple[int, ...] = tuple(MONITORS)
     coupling_study: bool = True
     monte_carlo: MonteCarloSettings | None = None
+    turbulence: TurbulenceSettings | None = None
     stop_time: float | None = None
     fmu_dir: Path = DEFAULT_OUT
 
@@ -112,6 +123,8 @@ class CampaignState:
     selected: dict[str, Any] | None = None
     coupling: dict[str, dict[str, Any]] = field(default_factory=dict)
     monte_carlo: list[dict[str, Any]] = field(default_factory=list)
+    turbulence: dict[str, dict[str, Any]] = field(default_factory=dict)
+    """Runs of stage 5 by name: controller, intensity, seed and metrics."""
     indi_derivatives: dict[str, float] = field(default_factory=dict)
     failed: list[FailedJob] = field(default_factory=list)
     wall_time: float = 0.0
@@ -123,6 +136,11 @@ class CampaignState:
         for run in data["runs"].values():
             run.pop("plot")
         return data
+
+
+def turbulence_run_name(controller: str, intensity: str, seed: int) -> str:
+    """The name of a run of the turbulence stage."""
+    return f"turbulence-{controller}-{intensity}-seed{seed}"
 
 
 def identifier_parameters(monitor: int, lam: float) -> dict[str, Any]:
@@ -174,6 +192,7 @@ class Campaign:
                                    controllers=tuple(st.controllers), workers=executor.workers)
         self.identifier: dict[str, Any] = {}
         self.groups: dict[str, str] = {}
+        self.jobs: dict[str, Job] = {}
 
     # ------------------------------------------------------------------ progress
     def _progress(self, res: dict[str, Any]) -> None:
@@ -185,6 +204,7 @@ class Campaign:
     def _submit(self, group: str, jobs: list[Job]) -> list[Job]:
         for job in jobs:
             self.groups[job.name] = group
+            self.jobs[job.name] = job
         return jobs
 
     # ------------------------------------------------------------------ stages
@@ -241,6 +261,13 @@ class Campaign:
                 RunJob(name=f"coupling-{ctrl}-{c}-{h:g}", scenario=self.scenarios["failure"], controller=ctrl,
                        coupling=c, step_size=h, parameters=dict(params), record=metric_signals(), **self.common)
                 for c, h in COUPLING_STUDY])
+        turbulence = self.settings.turbulence
+        if turbulence is not None:
+            jobs += self._submit("turbulence", [
+                RunJob(name=turbulence_run_name(ctrl, level, seed), scenario=self.scenarios["failure"],
+                       controller=ctrl, parameters=dict(params), record=metric_signals(),
+                       wind={"turbulence": level, "seed": seed}, **self.common)
+                for level in turbulence.intensities for seed in turbulence.seeds])
         self._submit("run", jobs[:len(CASES)])
         return jobs
 
@@ -263,6 +290,11 @@ class Campaign:
         if res["ok"]:
             if group == "coupling":
                 self.state.coupling[res["name"]] = res["summary"].get("metrics", {})
+            elif group == "turbulence":
+                job = self.jobs[res["name"]]
+                self.state.turbulence[res["name"]] = {
+                    "controller": job.controller, "intensity": job.wind["turbulence"], "seed": job.wind["seed"],
+                    "metrics": res["summary"].get("metrics", {})}
             elif group == "montecarlo":
                 self.state.monte_carlo.append(res)
             else:

@@ -44,6 +44,8 @@ class RunJob:
     plot_columns: list[str] | None = None
     """Signals to hand back for the report's figures (every ``plot_stride``-th sample)."""
     plot_stride: int = 1
+    wind: dict[str, Any] | None = None
+    """``[wind]`` keys put on top of the scenario's wind (a wind instance if it has none)."""
 
     def execute(self) -> dict[str, Any]:
         """The run's summary, the identifier's final estimates and the plot columns."""
@@ -51,7 +53,8 @@ class RunJob:
 
         run = run_scenario(self.scenario, controller=self.controller, out=self.out, coupling=self.coupling,
                            step_size=self.step_size, stop_time=self.stop_time, record=self.record,
-                           parameters=self.parameters, fmu_dir=self.fmu_dir, build=False, plots=self.plots)
+                           parameters=self.parameters, fmu_dir=self.fmu_dir, build=False, plots=self.plots,
+                           wind=self.wind)
         final = {name: float(run.results[f"identifier.{name}"][-1]) for name in ESTIMATES
                  if f"identifier.{name}" in run.results}
         out: dict[str, Any] = {"summary": run.summary, "final_estimates": final, "out": self.out}

@@ -106,6 +106,11 @@ def page(state: Any, figs: dict[str, str], truth: dict[str, float], expected: di
         html_table(tables.derivative_table(state, truth)),
         "<h2>Jacobi vs Gauss-Seidel coupling</h2>", html_table(tables.coupling_table(state)),
     ]
+    if state.turbulence:
+        parts += ["<h2>The failure in turbulence</h2>", html_table(tables.turbulence_table(state)),
+                  "<p class='note'>Each row: the failure scenario in MIL-F-8785C Dryden turbulence of that intensity "
+                  "(Wind.fmu, rotational gusts included), one run per seed; mean and sample standard deviation "
+                  "over the seeds (docs/wind.md).</p>"]
     if state.monte_carlo:
         parts += ["<h2>Monte Carlo</h2>", html_table(tables.monte_carlo_table(state))]
     for key, fname in figs.items():

@@ -135,3 +135,36 @@ def monte_carlo_table(state: Any) -> Table:
                      "yes" if r["controllable"] else "no", deg(r["summary"]["metrics"].get("peak_bank_after"), 1)])
     headers = ["controller", "hardover offset [rad]", "failure time [s]", "controllable", "peak bank after [deg]"]
     return headers, rows
+
+
+def turbulence_summary(state: Any) -> dict[tuple[str, str], dict[str, Any]]:
+    """Per (controller, intensity): the number of seeds and the mean and standard deviation
+    of the RMS roll-rate error after the failure [rad/s] and of the bank excursion [rad]."""
+    import numpy as np
+
+    groups: dict[tuple[str, str], list[dict[str, Any]]] = {}
+    for run in state.turbulence.values():
+        groups.setdefault((run["controller"], run["intensity"]), []).append(run["metrics"])
+    out = {}
+    for key, runs in groups.items():
+        stats: dict[str, Any] = {"n": len(runs)}
+        for metric in ("rms_p_error_after", "bank_excursion"):
+            x = np.array([m[metric] for m in runs if m.get(metric) is not None], dtype=float)
+            stats[metric] = (float(x.mean()), float(x.std(ddof=1)) if len(x) > 1 else 0.0) if len(x) else None
+        out[key] = stats
+    return out
+
+
+def turbulence_table(state: Any) -> Table:
+    """The failure in turbulence: mean and spread over the seeds, per controller and intensity."""
+    order = {c: i for i, c in enumerate(state.controllers)}
+    rows = []
+    summary = turbulence_summary(state)
+    for (ctrl, level), st in sorted(summary.items(), key=lambda kv: (kv[0][1], order.get(kv[0][0], 99))):
+        cells = [ctrl, level, str(st["n"])]
+        for metric, digits in (("rms_p_error_after", 2), ("bank_excursion", 1)):
+            v = st[metric]
+            cells.append("-" if v is None else f"{deg(v[0], digits)} ± {deg(v[1], digits)}")
+        rows.append(cells)
+    return ["controller", "turbulence", "seeds", "RMS p err after failure [deg/s], mean ± sd",
+            "bank excursion at failure [deg], mean ± sd"], rows
