@@ -177,6 +177,9 @@ def make_parser() -> argparse.ArgumentParser:
     p.add_argument("--airspeed", type=float, default=90.0, help="[m/s]")
     p.add_argument("--mass", type=float, default=None, help="[kg] (default: data file)")
     p.set_defaults(func=_cmd_trim)
+
+    from .piloted.cli import add_parsers as add_piloted_parsers
+    add_piloted_parsers(sub)
     return parser
 
 

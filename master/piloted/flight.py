@@ -1,0 +1,306 @@
+"""``ftfc fly``: a scenario flown by hand, paced to the wall clock.
+
+    from ftfc.piloted.flight import FlightOptions, fly
+    flight = fly("scenarios/fly.toml", FlightOptions(input="joystick", headless=True, speed=1.0))
+    flight.summary["pacing"]["missed_deadlines"]
+
+The scenario's system, FMUs, parameters and failure are used as ``ftfc run`` uses them; its
+pilot is replaced by the device. The failure is armed for the switch (a button or the F
+key): the switch sets the actuators' ``fail`` input, which activates the failure at the
+communication point where the switch was read. With ``scheduled_failure`` the scenario's
+failure time is kept as well (whichever comes first).
+
+Restart from trim ends the current leg and starts a new co-simulation from the scenario's
+trim: every leg is a complete flight with its own records and replay; the legs ended by a
+restart are written to ``OUT/restart-N/``, the last one to ``OUT/``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from ftfc_fmus.common.contract import PILOT_TARGETS
+
+from ..build import DEFAULT_OUT, build_all
+from ..cosim import CoSimulation, Results
+from ..errors import FtfcError
+from ..results import write_csv, write_plots, write_summary
+from ..run import make_system, run_metrics
+from ..scenario import Scenario, load_scenario
+from .devices import JoystickSource, KeyboardSource
+from .live_pilot import LivePilot
+from .pacing import Pacer
+from .profile import Profile, load_profile
+from .replay import replay_dict, write_replay
+from .snapshot import CHANNELS, SIGNALS, Snapshot
+
+INPUTS = ("joystick", "keyboard")
+PAUSE_POLL = 0.02
+"""[s] how often the device is read while paused."""
+
+
+@dataclass
+class FlightOptions:
+    """How to fly: device, window, speed, where to write."""
+
+    controller: str | None = None
+    input: str = "joystick"
+    joystick: int = 0
+    profile: str | None = None
+    headless: bool = False
+    speed: float = 1.0
+    stop_time: float | None = None
+    scheduled_failure: bool = False
+    out: str | None = None
+    fmu_dir: str = str(DEFAULT_OUT)
+    screenshot: str | None = None
+    on_step: Callable[[int, float], None] | None = None
+    """Called after every step's pacing (scripts and tests drive a device from it)."""
+
+
+@dataclass
+class Leg:
+    """One flight from trim to quit, restart or the stop time."""
+
+    results: Results
+    log: list[tuple[float, ...]]
+    end: str
+    switch_time: float | None
+    failure_time: float | None
+    monitor_events: list[tuple[float, str]]
+    pacing: dict[str, Any]
+    messages: list[str] = field(default_factory=list)
+
+
+@dataclass
+class Flight:
+    """A whole flight: its legs and where they were written."""
+
+    scenario: Scenario
+    legs: list[Leg]
+    summary: dict[str, Any]
+    out: Path | None
+
+
+def _check(options: FlightOptions) -> None:
+    if options.input not in INPUTS:
+        raise FtfcError(f"--input {options.input!r}: must be one of {', '.join(INPUTS)}")
+    if not (options.speed > 0.0):
+        raise FtfcError(f"--speed {options.speed!r}: must be a positive factor (inf: unpaced)")
+    if options.input == "keyboard" and options.headless:
+        raise FtfcError("--input keyboard needs the cockpit window (the keyboard reaches the program through it): "
+                        "drop --headless, or fly headless with a joystick")
+
+
+def _source(options: FlightOptions, h: float, snapshot: Snapshot | None):
+    if options.input == "keyboard":
+        return KeyboardSource(snapshot.keys, h)
+    profile = load_profile(options.profile) if options.profile else Profile()
+    return JoystickSource(profile, options.joystick)
+
+
+def _parameters(sc: Scenario, options: FlightOptions) -> dict[str, Any]:
+    params = {**sc.parameters, **sc.actuator_parameters()}
+    if sc.failure.get("mode", 0) and not options.scheduled_failure:
+        params["actuators.failure_time"] = -1.0      # armed for the switch only
+    return params
+
+
+def _record(sc: Scenario) -> list[str] | None:
+    if sc.record_signals is None:
+        return None
+    return list(dict.fromkeys([*sc.record_signals, *(s for s in SIGNALS if not s.startswith("pilot."))]))
+
+
+class _LegState:
+    """What one leg's on_step callback keeps between steps."""
+
+    def __init__(self, sim: CoSimulation, pilot: LivePilot, pacer: Pacer, snapshot: Snapshot | None) -> None:
+        self.sim, self.pilot, self.pacer, self.snapshot = sim, pilot, pacer, snapshot
+        self.end = "stop time"
+        self.switch_time = None
+        self.failed_at = None
+        self.resets = {c: 0 for c in CHANNELS}
+        self.reset_times: dict[str, float] = {}
+        self.monitor_events: list[tuple[float, str]] = []
+        self.names = [s for s in SIGNALS if s in sim.index or s in sim.iindex]
+        self.has_resets = all(f"identifier.resets_{c}" in sim.iindex for c in CHANNELS)
+        self.has_failed = "actuators.failed" in sim.iindex
+        self.last_lag = 0.0
+
+    def failure_switch(self, t: float) -> None:
+        """The switch: the actuators' fail input true from this point on (latched)."""
+        if self.switch_time is None and "actuators" in self.sim.units:
+            self.sim.units["actuators"].set_values({"fail": True}, "failure switch")
+            self.switch_time = t
+
+    def watch(self, t: float) -> None:
+        """Failure and monitor events at point t."""
+        if self.failed_at is None and self.has_failed and self.sim.value("actuators.failed") == 1.0:
+            self.failed_at = t - self.sim.h          # activated at the point before (first failed output)
+        if self.has_resets:
+            for c in CHANNELS:
+                n = int(self.sim.value(f"identifier.resets_{c}"))
+                if n > self.resets[c]:
+                    self.resets[c] = n
+                    self.reset_times[c] = t
+                    self.monitor_events.append((t, c))
+
+    def show(self, t: float, paused: bool = False) -> None:
+        """Write the snapshot for the window."""
+        if self.snapshot is None:
+            return
+        row = {name: self.sim.value(name) for name in self.names}
+        row.update(t=t, paused=1.0 if paused else 0.0, lag=self.last_lag, missed=self.pacer.missed,
+                   switch_time=math.nan if self.switch_time is None else self.switch_time,
+                   failure_time=math.nan if self.failed_at is None else self.failed_at)
+        for c in CHANNELS:
+            row[f"reset_time_{c}"] = self.reset_times.get(c, math.nan)
+            row[f"resets_{c}"] = self.resets[c]
+        self.snapshot.write(row)
+
+    def pause(self, t: float) -> bool:
+        """Block until resumed (True) or quit/restart (False)."""
+        started = time.perf_counter()
+        self.show(t, paused=True)
+        try:
+            while True:
+                time.sleep(PAUSE_POLL)
+                _, events = self.pilot.source.poll()
+                for event in ("quit", "restart"):
+                    if event in events:
+                        self.end = event
+                        return False
+                if "pause" in events:
+                    return True
+        finally:
+            self.pacer.paused(time.perf_counter() - started)
+
+    def on_step(self, k: int, t: float, hook) -> bool:
+        """After point k: events, failure switch, snapshot, pacing."""
+        events = self.pilot.take_events()
+        if "failure" in events:
+            self.failure_switch(t)
+        self.watch(t)
+        for event in ("quit", "restart"):
+            if event in events:
+                self.end = event
+                return False
+        if "pause" in events and not self.pause(t):
+            return False
+        self.show(t)
+        self.last_lag = self.pacer.wait(k)
+        if hook is not None:
+            hook(k, t)
+        return True
+
+
+def _fly_leg(sc: Scenario, system, options: FlightOptions, source, snapshot: Snapshot | None,
+             record_every: int, stop_time: float) -> Leg:
+    """One leg: a new co-simulation from trim, flown until quit, restart or the stop time."""
+    pilot = LivePilot(source, sc.step_size)
+    sim = CoSimulation(system, step_size=sc.step_size, coupling=sc.coupling, order=sc.order,
+                       multirate=sc.multirate, parameters=_parameters(sc, options), pilot=pilot,
+                       pilot_targets=PILOT_TARGETS, record=_record(sc))
+    with sim:
+        sim.initialize()
+        pacer = Pacer(sc.step_size, options.speed)
+        state = _LegState(sim, pilot, pacer, snapshot)
+        state.show(sim.t0)
+        pacer.start(0)
+        try:
+            results = sim.run(stop_time, record_every=record_every,
+                              on_step=lambda k, t: state.on_step(k, t, options.on_step))
+        finally:
+            messages = sim.messages()
+    t_end = sim.t0 + (len(pilot.log) - 1) * sc.step_size
+    fail = min(state.switch_time if state.switch_time is not None else math.inf,
+               sc.failure_time if options.scheduled_failure and sc.failure_time is not None else math.inf)
+    return Leg(results, list(pilot.log), state.end, state.switch_time, fail if fail <= t_end else None,
+               state.monitor_events, pacer.report(t_end - sim.t0), messages)
+
+
+def _record_every(sc: Scenario) -> int:
+    if sc.record_interval is None:
+        return 1
+    ratio = sc.record_interval / sc.step_size
+    n = int(round(ratio))
+    if n < 1 or abs(ratio - n) > 1e-9:
+        raise FtfcError(f"{sc.source}: record.interval = {sc.record_interval}: must be a whole multiple "
+                        f"of the step size {sc.step_size}")
+    return n
+
+
+def _write_leg(leg: Leg, sc: Scenario, system, options: FlightOptions, out: Path, extra: dict) -> dict:
+    """results.csv, summary.json, plots and replay.toml of one leg."""
+    out.mkdir(parents=True, exist_ok=True)
+    controller = str(system.components["controller"].fmu) if "controller" in system.components else None
+    raw = dict(sc.raw)
+    if sc.system != "default":
+        raw["system"] = sc.system                  # resolved: the replay file lives elsewhere
+    if "record" in raw and sc.record_signals is not None:
+        raw["record"] = {**raw["record"], "signals": _record(sc)}
+    controller_name = options.controller or sc.controller
+    if controller_name.lower().endswith(".fmu"):
+        controller_name = str(Path(controller_name).resolve())
+    replay = replay_dict(raw, leg.log, float(leg.results.time[0]), sc.step_size, controller_name, leg.failure_time)
+    write_replay(out / "replay.toml", replay)
+    summary = {"scenario": sc.name, "source": sc.source, "description": sc.description, "controller": controller,
+               "piloted": {"input": options.input, "end": leg.end, "switch_time": leg.switch_time,
+                           "failure_time": leg.failure_time, "monitor_events": leg.monitor_events,
+                           "replay": str(out / "replay.toml"), **extra},
+               "pacing": leg.pacing, "failure": sc.failure, "reference_tau": sc.reference_tau,
+               "fmu_messages": leg.messages}
+    summary.update(leg.results.info)
+    summary["real_time_factor"] = leg.pacing["real_time_factor"]   # of the paced flight
+    replayed = Scenario(**{**sc.__dict__, "failure_time": leg.failure_time})
+    summary.update(run_metrics(leg.results, replayed))
+    write_csv(leg.results, out / "results.csv")
+    write_summary(summary, out / "summary.json")
+    if len(leg.results.time) > 1:
+        write_plots(leg.results, out, title=f"{sc.name} (hand-flown)")
+    return summary
+
+
+def fly(scenario: str | Path | Scenario, options: FlightOptions) -> Flight:
+    """Fly ``scenario`` by hand; every leg written under ``options.out`` (if given)."""
+    _check(options)
+    sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    if sc.system == "default":
+        build_all(Path(options.fmu_dir), log=lambda m: None)
+    system = make_system(sc, Path(options.fmu_dir), options.controller)
+    stop_time = options.stop_time if options.stop_time is not None else sc.stop_time
+    record_every = _record_every(sc)
+    out = Path(options.out) if options.out else None
+    snapshot = window = None
+    if not options.headless:
+        from .window import start_window
+        snapshot = Snapshot()
+        window = start_window(snapshot, title=f"ftfc fly {sc.name}", screenshot=options.screenshot)
+    elif options.input == "joystick":
+        snapshot = None
+    source = None
+    legs: list[Leg] = []
+    try:
+        source = _source(options, sc.step_size, snapshot)
+        while True:
+            leg = _fly_leg(sc, system, options, source, snapshot, record_every, stop_time)
+            legs.append(leg)
+            if leg.end != "restart":
+                break
+    finally:
+        if source is not None:
+            source.close()
+        display = window.close() if window is not None else {"headless": True}
+    summary: dict[str, Any] = {}
+    if out is not None:
+        for i, leg in enumerate(legs):
+            where = out if i == len(legs) - 1 else out / f"restart-{i + 1}"
+            summary = _write_leg(leg, sc, system, options, where, {"display": display, "leg": i + 1,
+                                                                    "legs": len(legs)})
+    return Flight(sc, legs, summary, out)
