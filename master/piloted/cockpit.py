@@ -13,8 +13,8 @@ import math
 from .snapshot import CHANNELS
 
 WIDTH, HEIGHT = 960, 600
-ADI_CENTRE = (250, 300)
-ADI_HALF = 190
+ADI_CENTRE = (200, 270)
+ADI_HALF = 170
 PX_PER_DEG = 6.0
 """Pitch scale of the horizon [px per degree]."""
 SKY = (40, 110, 200)
@@ -113,13 +113,17 @@ def vertical_speed(state: dict) -> float:
     return (u * math.sin(theta) - v * math.sin(phi) * math.cos(theta) - w * math.cos(phi) * math.cos(theta))
 
 
+def _count(v: float) -> int:
+    return int(v) if v == v else 0
+
+
 def _fmt(v: float, fmt: str = "{:7.2f}") -> str:
     return "    ---" if v != v else fmt.format(v)
 
 
 def draw_readouts(p: Painter, s: dict) -> None:
     """Flight data, commands, surfaces, failure and monitors in the right-hand column."""
-    x, y, dy = 470, 20, 20
+    x, y, dy = 400, 16, 20
     deg = 1.0 / DEG
     psi = _num(s, "airframe.psi", deg)
     heading = _fmt(psi % 360 if psi == psi else psi, "{:5.1f}")
@@ -145,7 +149,7 @@ def draw_readouts(p: Painter, s: dict) -> None:
     rows.append((RED if failed else GREEN, f"FAILURE {failure_text}"))
     detected = s.get("identifier.fault_detected", 0.0) == 1.0
     rows.append((RED if detected else GREEN, f"MONITOR {'FAULT DETECTED' if detected else 'quiet'}"))
-    fired = [f"{c}@{s[f'reset_time_{c}']:.2f}s x{int(s[f'resets_{c}'])}" for c in CHANNELS
+    fired = [f"{c}@{s[f'reset_time_{c}']:.2f}s x{_count(s[f'resets_{c}'])}" for c in CHANNELS
              if s.get(f"reset_time_{c}", math.nan) == s.get(f"reset_time_{c}", math.nan)]
     rows.append((YELLOW if fired else WHITE, "  " + (" ".join(fired[:3]) if fired else "no channel reset")))
     if len(fired) > 3:
@@ -158,9 +162,10 @@ def draw_readouts(p: Painter, s: dict) -> None:
 def draw_status(p: Painter, s: dict, fps: float) -> None:
     """Time, pacing and the pause banner along the bottom."""
     text = (f"t {_fmt(s.get('t', math.nan), '{:7.2f}')} s  lag {_fmt(s.get('lag', math.nan) * 1e3, '{:6.1f}')} ms  "
-            f"missed {int(s.get('missed', 0) or 0)}  {fps:4.0f} fps")
-    p.text(WHITE, 20, HEIGHT - 30, text)
-    p.text(WHITE, 470, HEIGHT - 30, "arrows stick  A/D rudder  W/S thrust  F fail  SPACE pause  R restart  Q quit", 1)
+            f"missed {_count(s.get('missed', 0.0))}  {fps:4.0f} fps")
+    p.text(WHITE, 20, HEIGHT - 44, text)
+    p.text(WHITE, 20, HEIGHT - 16, "keys: arrows stick, A/D rudder, W/S thrust, F failure, SPACE pause, "
+           "R restart from trim, Q quit", 1)
     if s.get("paused", 0.0) == 1.0:
         p.text(YELLOW, ADI_CENTRE[0] - 48, ADI_CENTRE[1] - 120, "PAUSED", 4)
 

@@ -59,6 +59,7 @@ class FlightOptions:
     out: str | None = None
     fmu_dir: str = str(DEFAULT_OUT)
     screenshot: str | None = None
+    plots: bool = True
     on_step: Callable[[int, float], None] | None = None
     """Called after every step's pacing (scripts and tests drive a device from it)."""
 
@@ -262,7 +263,7 @@ def _write_leg(leg: Leg, sc: Scenario, system, options: FlightOptions, out: Path
     summary.update(run_metrics(leg.results, replayed))
     write_csv(leg.results, out / "results.csv")
     write_summary(summary, out / "summary.json")
-    if len(leg.results.time) > 1:
+    if options.plots and len(leg.results.time) > 1:
         write_plots(leg.results, out, title=f"{sc.name} (hand-flown)")
     return summary
 
@@ -281,9 +282,11 @@ def fly(scenario: str | Path | Scenario, options: FlightOptions) -> Flight:
     if not options.headless:
         from .window import start_window
         snapshot = Snapshot()
-        window = start_window(snapshot, title=f"ftfc fly {sc.name}", screenshot=options.screenshot)
-    elif options.input == "joystick":
-        snapshot = None
+        try:
+            window = start_window(snapshot, title=f"ftfc fly {sc.name}", screenshot=options.screenshot)
+        except BaseException:
+            snapshot.close()
+            raise
     source = None
     legs: list[Leg] = []
     try:
@@ -297,6 +300,8 @@ def fly(scenario: str | Path | Scenario, options: FlightOptions) -> Flight:
         if source is not None:
             source.close()
         display = window.close() if window is not None else {"headless": True}
+        if snapshot is not None:
+            snapshot.close()
     summary: dict[str, Any] = {}
     if out is not None:
         for i, leg in enumerate(legs):

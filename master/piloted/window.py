@@ -10,7 +10,11 @@ from __future__ import annotations
 
 import ctypes
 import math
-import multiprocessing as mp
+import os
+import select
+import subprocess
+import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -28,10 +32,19 @@ KEYS = {"roll_left": "LEFT", "roll_right": "RIGHT", "pitch_down": "UP", "pitch_u
 EVENT_KEYS = {"F": "failure", "SPACE": "pause", "P": "pause", "R": "restart", "Q": "quit", "ESCAPE": "quit"}
 
 
+NO_SCREEN_DRIVERS = ("offscreen", "dummy", "evdev")
+"""SDL video drivers that open no window a person sees: taken only when SDL_VIDEODRIVER
+asks for one by name (SDL falls back to "offscreen" when there is no display at all)."""
+
+
 def _open(sdl2, title: str, hidden: bool = False):
     """SDL video, a window and a renderer, or an error text."""
     if sdl2.SDL_InitSubSystem(sdl2.SDL_INIT_VIDEO) != 0:
         return None, None, sdl_error(sdl2)
+    driver = (sdl2.SDL_GetCurrentVideoDriver() or b"").decode()
+    if driver in NO_SCREEN_DRIVERS and os.environ.get("SDL_VIDEODRIVER", "") != driver:
+        sdl2.SDL_QuitSubSystem(sdl2.SDL_INIT_VIDEO)
+        return None, None, f"no X11/Wayland display (DISPLAY is {os.environ.get('DISPLAY', 'not set')})"
     flags = sdl2.SDL_WINDOW_HIDDEN if hidden else sdl2.SDL_WINDOW_SHOWN
     window = sdl2.SDL_CreateWindow(title.encode(), sdl2.SDL_WINDOWPOS_CENTERED, sdl2.SDL_WINDOWPOS_CENTERED,
                                    WIDTH, HEIGHT, flags)
@@ -69,20 +82,22 @@ def _keyboard(sdl2, keys, quit_index: int) -> None:
         keys[i] = int(state[sdl2.SDL_GetScancodeFromName(KEYS[name].encode())])
 
 
-def window_main(snapshot: Snapshot, conn, title: str, screenshot: str | None) -> None:
-    """The window process: draw frames until the flight is done or the parent is gone."""
+def window_main(snapshot: Snapshot, report, title: str, screenshot: str | None) -> None:
+    """The window process: draw frames until the flight is done; ``report(word, detail)``
+    says "ready" or "error" once."""
     sdl2 = sdl2_module()
     import sdl2.sdlgfx as gfx
 
     window, renderer, error = _open(sdl2, title)
     if window is None:
-        conn.send(("error", error))
+        report("error", error)
         return
-    conn.send(("ready", sdl2.SDL_GetCurrentVideoDriver().decode()))
+    report("ready", sdl2.SDL_GetCurrentVideoDriver().decode())
     painter = Painter(sdl2, gfx, renderer)
     frames, fps, t_fps, n_fps = 0, 0.0, time.perf_counter(), 0
     period = 1.0 / FPS
     next_frame = time.perf_counter()
+    stats = snapshot.stats
     while True:
         _keyboard(sdl2, snapshot.keys, len(HELD_KEYS) + EVENTS.index("quit"))
         state = snapshot.read()
@@ -96,9 +111,12 @@ def window_main(snapshot: Snapshot, conn, title: str, screenshot: str | None) ->
         frames, n_fps = frames + 1, n_fps + 1
         if now - t_fps >= 1.0:
             fps, t_fps, n_fps = n_fps / (now - t_fps), now, 0
-        snapshot.stats[STATS.index("frames")] = frames
-        snapshot.stats[STATS.index("fps")] = fps
-        snapshot.stats[STATS.index("draw_time")] = max(snapshot.stats[STATS.index("draw_time")], now - t_draw)
+        stats[STATS.index("frames")] = frames
+        if frames == 1:
+            stats[STATS.index("first_frame")] = now
+        stats[STATS.index("last_frame")] = now
+        stats[STATS.index("fps")] = fps
+        stats[STATS.index("draw_time")] = max(stats[STATS.index("draw_time")], now - t_draw)
         if done:
             break
         next_frame += period
@@ -113,39 +131,46 @@ def window_main(snapshot: Snapshot, conn, title: str, screenshot: str | None) ->
 class Window:
     """The cockpit window's process (``start_window``)."""
 
-    def __init__(self, process, snapshot: Snapshot, driver: str) -> None:
-        self.process, self.snapshot, self.driver = process, snapshot, driver
-        self.started = time.perf_counter()
+    def __init__(self, process: subprocess.Popen, snapshot: Snapshot, driver: str, log) -> None:
+        self.process, self.snapshot, self.driver, self.log = process, snapshot, driver, log
 
     def close(self, timeout: float = 5.0) -> dict:
         """Tell the window the flight is done, wait for it; its frame statistics."""
         self.snapshot.write({"done": 1.0})
-        self.process.join(timeout)
-        if self.process.is_alive():
-            self.process.terminate()
-            self.process.join(1.0)
-        wall = time.perf_counter() - self.started
-        frames = self.snapshot.stats[STATS.index("frames")]
-        return {"video_driver": self.driver, "frames": int(frames), "mean_fps": frames / wall if wall > 0 else math.nan,
-                "worst_draw_time": self.snapshot.stats[STATS.index("draw_time")]}
+        try:
+            self.process.wait(timeout)
+        except subprocess.TimeoutExpired:
+            self.process.kill()
+            self.process.wait()
+        self.log.seek(0)
+        errors = [line.strip() for line in self.log.read().splitlines() if line.strip()]
+        self.log.close()
+        stats = dict(zip(STATS, self.snapshot.stats.tolist()))
+        span = stats["last_frame"] - stats["first_frame"]
+        return {"video_driver": self.driver, "exit_code": self.process.returncode, "frames": int(stats["frames"]),
+                "mean_fps": (stats["frames"] - 1) / span if span > 0 else math.nan,
+                "worst_frame_time": stats["draw_time"],
+                "last_message": errors[-1] if self.process.returncode and errors else None}
 
 
 def start_window(snapshot: Snapshot, title: str = "ftfc fly", screenshot: str | None = None,
                  timeout: float = 20.0) -> Window:
-    """Spawn the cockpit window; FtfcError (one line) if it cannot open."""
+    """Start the cockpit window's process (``python -m ftfc.piloted.window``, attached to
+    the snapshot's shared memory); FtfcError (one line) if it cannot open a window."""
     sdl2_module()                      # a missing PySDL2 is said here, not in the child
-    ctx = mp.get_context("spawn")
-    parent, child = ctx.Pipe(duplex=False)
-    process = ctx.Process(target=window_main, args=(snapshot, child, title, screenshot), daemon=True)
-    process.start()
-    if not parent.poll(timeout):
-        process.terminate()
-        raise FtfcError(NO_DISPLAY.format(reason=f"the window process did not answer in {timeout:g} s"))
-    word, detail = parent.recv()
+    args = [sys.executable, "-m", "ftfc.piloted.window", snapshot.name, title, screenshot or ""]
+    log = tempfile.TemporaryFile(mode="w+")     # SDL's own chatter (e.g. about Wayland) stays out of the terminal
+    process = subprocess.Popen(args, stdout=subprocess.PIPE, stdin=subprocess.DEVNULL, stderr=log, text=True)
+    ready, _, _ = select.select([process.stdout], [], [], timeout)
+    line = process.stdout.readline().strip() if ready else ""
+    word, _, detail = line.partition(" ")
     if word != "ready":
-        process.join(2.0)
-        raise FtfcError(NO_DISPLAY.format(reason=f"SDL: {detail}"))
-    return Window(process, snapshot, detail)
+        process.kill()
+        process.wait()
+        reason = f"SDL: {detail}" if word == "error" else f"the window process did not start in {timeout:g} s"
+        log.close()
+        raise FtfcError(NO_DISPLAY.format(reason=reason))
+    return Window(process, snapshot, detail, log)
 
 
 def render_png(state: dict, path: str | Path, fps: float = 0.0) -> Path:
@@ -165,3 +190,20 @@ def render_png(state: dict, path: str | Path, fps: float = 0.0) -> Path:
         sdl2.SDL_DestroyWindow(window)
         sdl2.SDL_QuitSubSystem(sdl2.SDL_INIT_VIDEO)
     return Path(path)
+
+
+def _main(argv: list[str]) -> None:
+    name, title, screenshot = argv
+
+    def report(word: str, detail: str) -> None:
+        print(word, detail.replace("\n", " "), flush=True)
+
+    snapshot = Snapshot(name)
+    try:
+        window_main(snapshot, report, title, screenshot or None)
+    finally:
+        snapshot.close()
+
+
+if __name__ == "__main__":
+    _main(sys.argv[1:])
