@@ -25,15 +25,19 @@ class Pacer:
         self.paused_time = 0.0
         self.w0 = self.k0 = None
         self.started = self.finished = None
+        self.busy = self.busy_max = 0.0
 
     def start(self, k0: int = 0) -> None:
         """Anchor point ``k0`` at now."""
-        self.w0 = self.started = time.perf_counter()
+        self.w0 = self.started = self.finished = time.perf_counter()
         self.k0 = k0
 
     def wait(self, k: int) -> float:
         """Sleep until point ``k`` is due; the lag [s] (> 0: late)."""
         now = time.perf_counter()
+        busy = now - self.finished          # this step's compute: from the last wake-up to now
+        self.busy += busy
+        self.busy_max = max(self.busy_max, busy)
         self.steps += 1
         self.finished = now
         if not self.paced:
@@ -53,6 +57,7 @@ class Pacer:
         self.paused_time += seconds
         if self.w0 is not None:
             self.w0 += seconds
+            self.finished += seconds
 
     def report(self, sim_time: float) -> dict:
         """Pacing numbers for summary.json."""
@@ -60,4 +65,6 @@ class Pacer:
         return {"speed": self.speed, "paced": self.paced, "wall_time_flown": wall,
                 "real_time_factor": sim_time / wall if wall > 0 else math.inf,
                 "missed_deadlines": self.missed, "worst_lag": self.worst_lag, "steps": self.steps,
-                "paused_time": self.paused_time}
+                "paused_time": self.paused_time,
+                "step_compute_mean": self.busy / self.steps if self.steps else math.nan,
+                "step_compute_max": self.busy_max}
