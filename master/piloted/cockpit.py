@@ -151,9 +151,10 @@ def draw_readouts(p: Painter, s: dict) -> None:
     rows.append((RED if detected else GREEN, f"MONITOR {'FAULT DETECTED' if detected else 'quiet'}"))
     fired = [f"{c}@{s[f'reset_time_{c}']:.2f}s x{_count(s[f'resets_{c}'])}" for c in CHANNELS
              if s.get(f"reset_time_{c}", math.nan) == s.get(f"reset_time_{c}", math.nan)]
-    rows.append((YELLOW if fired else WHITE, "  " + (" ".join(fired[:3]) if fired else "no channel reset")))
-    if len(fired) > 3:
-        rows.append((YELLOW, "  " + " ".join(fired[3:])))
+    if not fired:
+        rows.append((WHITE, "  no channel reset"))
+    for i in range(0, len(fired), 2):                  # "channel@time xcount", two a line
+        rows.append((YELLOW, "  " + "  ".join(fired[i:i + 2])))
     for colour, text in rows:
         p.text(colour, x, y, text)
         y += dy
