@@ -315,3 +315,42 @@ def test_cockpit_window_keeps_30_fps_without_slowing_the_flight(xvfb, stick, fmu
     bank, _ = _horizon_bank((imread(tmp_path / "last.png")[..., :3] * 255).round().astype(int))
     phi_end = math.degrees(flight.legs[-1].results["airframe.phi"][-1])
     assert bank == pytest.approx(phi_end, abs=1.5) and abs(phi_end) > 5
+
+
+def test_keyboard_flight_through_the_window_under_xvfb(xvfb, fmu_dir, tmp_path, root, monkeypatch):
+    """Keys typed into the X server (xdotool, XTest) reach the window process, its shared
+    key states the live pilot: full right stick to p_max, the failure key, auto-centring, quit."""
+    if shutil.which("xdotool") is None:
+        pytest.skip("xdotool is not installed (Debian package xdotool; .ci/run installs it)")
+    monkeypatch.chdir(root)
+    monkeypatch.setenv("DISPLAY", xvfb)
+    monkeypatch.delenv("SDL_VIDEODRIVER", raising=False)
+
+    def type_keys():
+        def x(*a):
+            subprocess.run(["xdotool", *a], env={**os.environ, "DISPLAY": xvfb}, capture_output=True, timeout=10)
+        time.sleep(0.3)
+        x("keydown", "Right")
+        time.sleep(1.0)
+        x("keyup", "Right")
+        x("key", "f")
+        time.sleep(1.0)
+        x("key", "q")
+
+    started = []
+
+    def on_step(k, t):
+        if not started:
+            started.append(threading.Thread(target=type_keys, daemon=True))
+            started[0].start()
+
+    from ftfc.piloted.flight import FlightOptions, fly
+
+    flight = fly("scenarios/fly.toml", FlightOptions(input="keyboard", speed=1.0, stop_time=15.0, plots=False,
+                                                      out=str(tmp_path / "kb"), fmu_dir=str(fmu_dir), on_step=on_step))
+    leg = flight.legs[-1]
+    p_ref = leg.results["pilot.p_ref"]
+    assert leg.end == "quit" and leg.switch_time is not None and leg.results.time[-1] < 10.0
+    assert p_ref.max() == pytest.approx(GAINS.p_max, rel=1e-12)
+    assert p_ref[-1] == 0.0                                   # released: back to centre
+    assert leg.results["actuators.failed"][-1] == 1.0
