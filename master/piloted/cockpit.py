@@ -1,7 +1,7 @@
 """Drawing the cockpit (SDL_Renderer with SDL2_gfx primitives, through PySDL2).
 
 One frame from one snapshot (a dict of ``snapshot.FIELDS``): an artificial horizon with a
-bank scale and pitch ladder, heading, altitude, airspeed and vertical speed, the three rates
+bank scale and pitch ladder, a heading tape, altitude, airspeed and vertical speed, the three rates
 with their references, the surfaces commanded and applied, the thrust, the failure state and
 the monitors (which channel reset, when), and the pacing (time, lag, missed deadlines, fps).
 """
@@ -13,7 +13,7 @@ import math
 from .snapshot import CHANNELS
 
 WIDTH, HEIGHT = 960, 600
-ADI_CENTRE = (200, 270)
+ADI_CENTRE = (200, 250)
 ADI_HALF = 170
 PX_PER_DEG = 6.0
 """Pitch scale of the horizon [px per degree]."""
@@ -106,6 +106,25 @@ def draw_attitude(p: Painter, phi: float, theta: float) -> None:
     p.fill(YELLOW, cx - 3, cy - 3, 6, 6)
 
 
+def draw_heading(p: Painter, psi: float) -> None:
+    """A heading tape under the horizon: 10 deg ticks, labels every 30 deg, centred on psi."""
+    cx, cy = ADI_CENTRE
+    top, half, px_per_deg = cy + ADI_HALF + 12, ADI_HALF, 4.0
+    p.fill((30, 30, 40), cx - half, top, 2 * half, 40)
+    if psi != psi:
+        return
+    heading = (psi / DEG) % 360.0
+    first = int(math.floor((heading - half / px_per_deg) / 10.0)) * 10
+    for tick in range(first, int(heading + half / px_per_deg) + 10, 10):
+        x = cx + (tick - heading) * px_per_deg
+        if not cx - half <= x <= cx + half:
+            continue
+        p.line(WHITE, x, top, x, top + (12 if tick % 30 == 0 else 6), 1)
+        if tick % 30 == 0:
+            p.text(WHITE, x - 12, top + 16, f"{tick % 360:03d}", 2)
+    p.polygon(YELLOW, [(cx, top + 2), (cx - 6, top - 8), (cx + 6, top - 8)])
+
+
 def vertical_speed(state: dict) -> float:
     """dh/dt [m/s] from the body velocities and the attitude."""
     phi, theta = _num(state, "airframe.phi"), _num(state, "airframe.theta")
@@ -176,5 +195,6 @@ def draw_frame(p: Painter, state: dict, fps: float) -> None:
     p.sdl2.SDL_SetRenderDrawColor(p.r, 15, 15, 20, 255)
     p.sdl2.SDL_RenderClear(p.r)
     draw_attitude(p, _num(state, "airframe.phi"), _num(state, "airframe.theta"))
+    draw_heading(p, _num(state, "airframe.psi"))
     draw_readouts(p, state)
     draw_status(p, state, fps)

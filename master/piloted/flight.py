@@ -252,7 +252,9 @@ def _write_leg(leg: Leg, sc: Scenario, system, options: FlightOptions, out: Path
     replay = replay_dict(raw, leg.log, float(leg.results.time[0]), sc.step_size, controller_name, leg.failure_time)
     write_replay(out / "replay.toml", replay)
     summary = {"scenario": sc.name, "source": sc.source, "description": sc.description, "controller": controller,
-               "piloted": {"input": options.input, "end": leg.end, "switch_time": leg.switch_time,
+               "piloted": {"input": options.input, "end": leg.end,
+                           "failure_armed": "switch and scheduled time" if options.scheduled_failure else "switch",
+                           "switch_time": leg.switch_time,
                            "failure_time": leg.failure_time, "monitor_events": leg.monitor_events,
                            "replay": str(out / "replay.toml"), **extra},
                "pacing": leg.pacing, "failure": sc.failure, "reference_tau": sc.reference_tau,
