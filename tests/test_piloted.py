@@ -354,3 +354,26 @@ def test_keyboard_flight_through_the_window_under_xvfb(xvfb, fmu_dir, tmp_path, 
     assert p_ref.max() == pytest.approx(GAINS.p_max, rel=1e-12)
     assert p_ref[-1] == 0.0                                   # released: back to centre
     assert leg.results["actuators.failed"][-1] == 1.0
+
+
+def test_scheduled_failure_only_when_asked(stick, fmu_dir, tmp_path, root, monkeypatch):
+    monkeypatch.chdir(root)
+    text = (root / "scenarios" / "fly.toml").read_text().replace("time = 70.0", "time = 1.0")
+    scenario = tmp_path / "early.toml"
+    scenario.write_text(text)
+    from ftfc.piloted.flight import FlightOptions, fly
+
+    def flight(name, scheduled):
+        options = FlightOptions(headless=True, speed=math.inf, joystick=stick.index, out=str(tmp_path / name),
+                                fmu_dir=str(fmu_dir), on_step=stick.drive, stop_time=1.5, plots=False,
+                                scheduled_failure=scheduled)
+        return fly(scenario, options).legs[-1]
+
+    armed = flight("armed", False)                     # switch only: the scenario's time does nothing
+    assert armed.failure_time is None and not armed.results["actuators.failed"].any()
+    assert "[failure]" not in (tmp_path / "armed" / "replay.toml").read_text()
+    scheduled = flight("scheduled", True)
+    failed = scheduled.results["actuators.failed"]
+    assert scheduled.failure_time == 1.0 and scheduled.results.time[int(np.argmax(failed))] == pytest.approx(1.01)
+    again = run_scenario(tmp_path / "scheduled" / "replay.toml", plots=False, fmu_dir=fmu_dir).results
+    assert np.array_equal(again.data, scheduled.results.data)
