@@ -377,3 +377,34 @@ def test_scheduled_failure_only_when_asked(stick, fmu_dir, tmp_path, root, monke
     assert scheduled.failure_time == 1.0 and scheduled.results.time[int(np.argmax(failed))] == pytest.approx(1.01)
     again = run_scenario(tmp_path / "scheduled" / "replay.toml", plots=False, fmu_dir=fmu_dir).results
     assert np.array_equal(again.data, scheduled.results.data)
+
+
+SCRIPTED_FLIGHT = """
+import sys, warnings
+warnings.simplefilter("ignore")
+import sdl2
+from ftfc.piloted.flight import FlightOptions, fly
+sdl2.SDL_InitSubSystem(sdl2.SDL_INIT_JOYSTICK)
+index = sdl2.SDL_JoystickAttachVirtual(sdl2.SDL_JOYSTICK_TYPE_GAMECONTROLLER, 4, 4, 0)
+stick = sdl2.SDL_JoystickOpen(index)
+def drive(k, t):
+    if k == 1:
+        print("flying", flush=True)
+flight = fly("scenarios/fly.toml", FlightOptions(joystick=index, headless=True, speed=1.0, stop_time=60.0,
+             out=sys.argv[1], fmu_dir=sys.argv[2], plots=False, on_step=drive))
+print("end", flight.legs[-1].end, flight.legs[-1].results.time[-1], flush=True)
+"""
+
+
+def test_ctrl_c_ends_the_flight_as_quit_and_writes_it(fmu_dir, tmp_path, root):
+    import signal
+
+    proc = subprocess.Popen([sys.executable, "-c", SCRIPTED_FLIGHT, str(tmp_path / "c"), str(fmu_dir)], cwd=root,
+                            stdout=subprocess.PIPE, text=True)
+    assert proc.stdout.readline().strip() == "flying"
+    time.sleep(0.5)
+    proc.send_signal(signal.SIGINT)
+    out, _ = proc.communicate(timeout=60)
+    word, end, t_end = out.split()
+    assert proc.returncode == 0 and end == "quit" and 0.3 < float(t_end) < 5.0
+    assert (tmp_path / "c" / "results.csv").is_file() and (tmp_path / "c" / "replay.toml").is_file()

@@ -18,6 +18,8 @@ restart are written to ``OUT/restart-N/``, the last one to ``OUT/``.
 from __future__ import annotations
 
 import math
+import signal
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -27,7 +29,7 @@ from typing import Any
 from ftfc_fmus.common.contract import PILOT_TARGETS
 
 from ..build import DEFAULT_OUT, build_all
-from ..cosim import CoSimulation, Results
+from ..cosim import CoSimulation, Results, SimulationError
 from ..errors import FtfcError
 from ..results import write_csv, write_plots, write_summary
 from ..run import make_system, run_metrics
@@ -40,6 +42,8 @@ from .replay import replay_dict, write_replay
 from .snapshot import CHANNELS, SIGNALS, Snapshot
 
 INPUTS = ("joystick", "keyboard")
+INTERRUPT = threading.Event()
+"""Set by Ctrl-C during a flight: the flight ends as if quit (and is written)."""
 PAUSE_POLL = 0.02
 """[s] how often the device is read while paused."""
 
@@ -173,6 +177,8 @@ class _LegState:
             while True:
                 time.sleep(PAUSE_POLL)
                 _, events = self.pilot.source.poll()
+                if INTERRUPT.is_set():
+                    events.add("quit")
                 for event in ("quit", "restart"):
                     if event in events:
                         self.end = event
@@ -188,6 +194,8 @@ class _LegState:
         if "failure" in events:
             self.failure_switch(t)
         self.watch(t)
+        if INTERRUPT.is_set():
+            events.add("quit")
         for event in ("quit", "restart"):
             if event in events:
                 self.end = event
@@ -217,6 +225,10 @@ def _fly_leg(sc: Scenario, system, options: FlightOptions, source, snapshot: Sna
         try:
             results = sim.run(stop_time, record_every=record_every,
                               on_step=lambda k, t: state.on_step(k, t, options.on_step))
+        except SimulationError as exc:      # e.g. the aircraft lost: keep what was flown
+            if exc.results is None:
+                raise
+            results, state.end = exc.results, f"stopped: {exc}"
         finally:
             messages = sim.messages()
     t_end = sim.t0 + (len(pilot.log) - 1) * sc.step_size
@@ -291,6 +303,10 @@ def fly(scenario: str | Path | Scenario, options: FlightOptions) -> Flight:
             raise
     source = None
     legs: list[Leg] = []
+    INTERRUPT.clear()
+    handler = None
+    if threading.current_thread() is threading.main_thread():
+        handler = signal.signal(signal.SIGINT, lambda *_: INTERRUPT.set())
     try:
         source = _source(options, sc.step_size, snapshot)
         while True:
@@ -299,6 +315,8 @@ def fly(scenario: str | Path | Scenario, options: FlightOptions) -> Flight:
             if leg.end != "restart":
                 break
     finally:
+        if handler is not None:
+            signal.signal(signal.SIGINT, handler)
         if source is not None:
             source.close()
         display = window.close() if window is not None else {"headless": True}
@@ -310,4 +328,7 @@ def fly(scenario: str | Path | Scenario, options: FlightOptions) -> Flight:
             where = out if i == len(legs) - 1 else out / f"restart-{i + 1}"
             summary = _write_leg(leg, sc, system, options, where, {"display": display, "leg": i + 1,
                                                                     "legs": len(legs)})
+    if legs[-1].end.startswith("stopped"):
+        raise SimulationError(f"the flight {legs[-1].end}" + (f" (results in {out})" if out else ""),
+                              legs[-1].results)
     return Flight(sc, legs, summary, out)
