@@ -131,6 +131,27 @@ def _numbers(option: str, text: str) -> list[float]:
     return values
 
 
+def _add_campaign_parser(sub, default_out: Path) -> None:
+    """The ``ftfc campaign`` subcommand and its options."""
+    p = sub.add_parser("campaign", help="run the study: every controller with and without the failure, monitor study, "
+                       "coupling study, report")
+    p.add_argument("--out", default="out/campaign", help="report folder (default out/campaign)")
+    p.add_argument("--workers", type=int, default=None, help="local worker processes (default: core count)")
+    p.add_argument("--scheduler", help="address of a Dask distributed scheduler to run the jobs on")
+    p.add_argument("--no-coupling-study", action="store_true", dest="no_coupling_study")
+    p.add_argument("--monte-carlo", action="store_true", dest="monte_carlo",
+                   help="also sweep hardover offset x failure time x controller")
+    p.add_argument("--mc-offsets", dest="mc_offsets", help="comma-separated offsets [rad] (default -0.35..0.35)")
+    p.add_argument("--mc-times", dest="mc_times", help="comma-separated failure times [s] (default: scenario's)")
+    p.add_argument("--turbulence", help="also fly the failure in Dryden turbulence of these intensities, "
+                   "e.g. light,moderate (every controller, each seed of --seeds)")
+    p.add_argument("--seeds", help="comma-separated turbulence seeds (default 1,2,3)")
+    p.add_argument("--stop-time", type=float, dest="stop_time", help="shorten every run (for a quick look)")
+    p.add_argument("--fmu-dir", default=str(default_out), dest="fmu_dir")
+    p.add_argument("--quiet", action="store_true")
+    p.set_defaults(func=_cmd_campaign)
+
+
 def make_parser() -> argparse.ArgumentParser:
     """The argument parser of ``ftfc`` with all subcommands."""
     from .build import DEFAULT_OUT
@@ -162,23 +183,7 @@ def make_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress bar, no summary line")
     p.set_defaults(func=_cmd_run)
 
-    p = sub.add_parser("campaign", help="run the study: every controller with and without the failure, monitor study, "
-                       "coupling study, report")
-    p.add_argument("--out", default="out/campaign", help="report folder (default out/campaign)")
-    p.add_argument("--workers", type=int, default=None, help="local worker processes (default: core count)")
-    p.add_argument("--scheduler", help="address of a Dask distributed scheduler to run the jobs on")
-    p.add_argument("--no-coupling-study", action="store_true", dest="no_coupling_study")
-    p.add_argument("--monte-carlo", action="store_true", dest="monte_carlo",
-                   help="also sweep hardover offset x failure time x controller")
-    p.add_argument("--mc-offsets", dest="mc_offsets", help="comma-separated offsets [rad] (default -0.35..0.35)")
-    p.add_argument("--mc-times", dest="mc_times", help="comma-separated failure times [s] (default: scenario's)")
-    p.add_argument("--turbulence", help="also fly the failure in Dryden turbulence of these intensities, "
-                   "e.g. light,moderate (every controller, each seed of --seeds)")
-    p.add_argument("--seeds", help="comma-separated turbulence seeds (default 1,2,3)")
-    p.add_argument("--stop-time", type=float, dest="stop_time", help="shorten every run (for a quick look)")
-    p.add_argument("--fmu-dir", default=str(DEFAULT_OUT), dest="fmu_dir")
-    p.add_argument("--quiet", action="store_true")
-    p.set_defaults(func=_cmd_campaign)
+    _add_campaign_parser(sub, DEFAULT_OUT)
 
     p = sub.add_parser("validate", help="validate FMUs (fmpy + interface checks) and SSP archives")
     p.add_argument("fmus", nargs="+", help="FMU files, or .ssp archives (every FMU inside and the system)")
@@ -189,6 +194,9 @@ def make_parser() -> argparse.ArgumentParser:
     p.add_argument("--airspeed", type=float, default=90.0, help="[m/s]")
     p.add_argument("--mass", type=float, default=None, help="[kg] (default: data file)")
     p.set_defaults(func=_cmd_trim)
+
+    from .piloted.cli import add_parsers as add_piloted_parsers
+    add_piloted_parsers(sub)
     return parser
 
 

@@ -121,7 +121,7 @@ def run_scenario(scenario: Scenario | str | Path, *, controller: str | None = No
     t_stop = sc.stop_time if stop_time is None else stop_time
     system = make_system(sc, fmu_dir, controller)
     params = {**sc.parameters, **sc.actuator_parameters(), **sc.wind_parameters(), **(parameters or {})}
-    record_every = _record_every(sc, h)
+    record_every = record_steps(sc, h)
     signals = record if record is not None else sc.record_signals
     out_dir = _output_folder(out)    # before the FMUs are loaded: nothing to free if it fails
     sim = cosimulation(system, step_size=h, coupling=coupling or sc.coupling, order=sc.order,
@@ -150,7 +150,7 @@ def run_scenario(scenario: Scenario | str | Path, *, controller: str | None = No
     return Run(sc, results, summary, out_dir)
 
 
-def _record_every(sc: Scenario, h: float) -> int:
+def record_steps(sc: Scenario, h: float) -> int:
     """Steps between recorded rows: the scenario's record.interval over the step ``h``."""
     if sc.record_interval is None:
         return 1
