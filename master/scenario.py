@@ -31,7 +31,9 @@ SURFACES = SURFACE_NAMES
 """Surface names (scenario files) and the actuators' failure_surface integers."""
 FAILURE_PREFIXED = ("mode", "surface", "offset", "share", "factor", "time")
 FAILURE_OPTIONS = ("lock_at_angle", "lock_angle", "runaway_rate", "float_gain", "float_share")
-FAILURE_KEYS = {*FAILURE_PREFIXED, *FAILURE_OPTIONS}
+FAILURE_KEYS = {*FAILURE_PREFIXED, *FAILURE_OPTIONS, "trigger"}
+TRIGGERS = ("time", "switch")
+"""What fires a failure: its ``time``, or the pilot's switch in ``ftfc fly`` (no time)."""
 
 TOP_KEYS = {"name", "description", "extends", "system", "controller", "stop_time", "step_size", "coupling", "order",
             "multirate", "reference_tau", "parameters", "failure", "wind", "record", "pilot"}
@@ -62,6 +64,9 @@ class Scenario:
     parameters: dict[str, Any] = field(default_factory=dict)
     failure: dict[str, Any] = field(default_factory=dict)
     failure_time: float | None = None
+    failure_trigger: str | None = None
+    """``[failure] trigger``: "time" or "switch"; None: the program's default (ftfc run: the
+    time; ftfc fly: the switch)."""
     wind: dict[str, Any] | None = None
     """The Wind FMU's parameter values (None: no wind instance, still air)."""
     record_interval: float | None = None
@@ -73,7 +78,10 @@ class Scenario:
         """The failure as actuators parameter values (mode, surface, offset, share, factor and
         time map to failure_<key>; the mode options lock_at_angle, lock_angle, runaway_rate,
         float_gain, float_share keep their names)."""
-        return {f"actuators.{'failure_' + k if k in FAILURE_PREFIXED else k}": v for k, v in self.failure.items()}
+        params = {f"actuators.{'failure_' + k if k in FAILURE_PREFIXED else k}": v for k, v in self.failure.items()}
+        if self.failure_trigger == "switch" and "actuators.failure_time" in params:
+            params["actuators.failure_time"] = -1.0      # armed for the pilot's switch only
+        return params
 
     def wind_parameters(self) -> dict[str, Any]:
         """The wind as Wind FMU parameter values (``wind.<name>``); {} without a wind."""
@@ -219,6 +227,11 @@ def _failure(sc: Scenario, spec: Any, source: str) -> None:
         return
     out: dict[str, Any] = {}
     for key, value in spec.items():
+        if key == "trigger":
+            if value not in TRIGGERS:
+                raise FtfcError(f"{where}.trigger = {value!r}: must be one of {', '.join(TRIGGERS)}")
+            sc.failure_trigger = value
+            continue
         if key in ("mode", "surface"):
             value = _named(value, FAILURE_MODES if key == "mode" else SURFACES, f"{where}.{key}", key)
         elif isinstance(value, bool):

@@ -377,6 +377,10 @@ def test_scheduled_failure_only_when_asked(stick, fmu_dir, tmp_path, root, monke
     assert scheduled.failure_time == 1.0 and scheduled.results.time[int(np.argmax(failed))] == pytest.approx(1.01)
     again = run_scenario(tmp_path / "scheduled" / "replay.toml", plots=False, fmu_dir=fmu_dir).results
     assert np.array_equal(again.data, scheduled.results.data)
+    # the scenario can say so itself: [failure] trigger = "time" fires it at its time in ftfc fly too
+    scenario.write_text(text.replace("[failure]", '[failure]\ntrigger = "time"'))
+    by_file = flight("by-file", False)
+    assert by_file.failure_time == 1.0 and np.array_equal(by_file.results.data, scheduled.results.data)
 
 
 SCRIPTED_FLIGHT = """

@@ -125,3 +125,15 @@ def test_a_scenario_with_wind_flies_with_the_wind_instance(root, fmu_dir):
     still = run_scenario(root / "scenarios" / "validation.toml", stop_time=3.0, fmu_dir=fmu_dir, build=False,
                          plots=False)
     assert "wind" not in still.summary["fmus"] and "wind.wind_d" not in still.results
+
+
+def test_failure_trigger_arms_the_failure_for_the_switch_or_the_time(tmp_path):
+    base = '[failure]\nmode = "hardover"\nsurface = "aileron"\ntime = 20.0\n'
+    plain = load_scenario(_write(tmp_path, base))
+    assert plain.failure_trigger is None and plain.actuator_parameters()["actuators.failure_time"] == 20.0
+    switch = load_scenario(_write(tmp_path, base + 'trigger = "switch"\n'))
+    assert switch.actuator_parameters()["actuators.failure_time"] == -1.0 and switch.failure_time == 20.0
+    assert "trigger" not in switch.failure
+    assert load_scenario(_write(tmp_path, base + 'trigger = "time"\n')).failure_trigger == "time"
+    with pytest.raises(FtfcError, match="failure.trigger = 'button': must be one of time, switch"):
+        load_scenario(_write(tmp_path, base + 'trigger = "button"\n'))

@@ -29,7 +29,7 @@ every float operation, attribute look-up, call, tuple unpacking and list costs t
 nanoseconds of interpreter work, so the code does the unavoidable arithmetic and little else:
 
 * At construction the aircraft data, mass, inverse inertia and switches are bound once as
-  closure variables of small kernel functions of scalar arguments (``_build_kernels``).
+  closure variables of small kernel functions of scalar arguments (``build_kernels``).
   An evaluation then does no ``self`` look-ups, unpacks no coefficient tuples and tests
   no switch object. The mass and the switches are therefore fixed after construction
   (``mass`` is a read-only property, ``Switches`` is frozen).
@@ -78,6 +78,149 @@ class Switches:
     gravity: bool = True
 
 
+# The one function over 60 lines in fmus/ (the project's named exception): the aerodynamic
+# model and the equations of motion written out as closure kernels (see the module docstring).
+def build_kernels(ac: Aircraft, m: float, switches: Switches) -> tuple[Callable[..., tuple[float, ...]], ...]:
+    """The evaluation functions, with every constant bound as a closure variable:
+
+    ``forces(u, v, w, p, q, r, z_d, de, da, dr, thrust)`` of the AIR-RELATIVE velocity
+    and rates: the tuple of ``forces_moments``;
+    ``angular_acceleration(p, q, r, L, M, N)``: (pdot, qdot, rdot);
+    ``attitude(phi, theta, psi)``: sin, cos of phi, sin, cos of theta and the 9 elements
+    of the body->NED rotation matrix, row-wise;
+    ``state_derivative(u, v, w, p, q, r, phi, theta, psi, z_d, de, da, dr, thrust,
+    wn, we, wd, pg, qg, rg)``: the 12 state derivatives (positions x_n, y_e do not enter
+    the dynamics), the RK4 hot path; ``outputs(same arguments)``: the tuple of
+    ``output_values``.
+    """
+    S, b, c = ac.S, ac.b, ac.c
+    a = ac.aero
+    CL0, CLa, CLq, CLde = a["CL_0"], a["CL_a"], a["CL_q"], a["CL_de"]
+    CD0, CDk = a["CD_0"], a["CD_k"]
+    Cm0, Cma, Cmq, Cmde = a["Cm_0"], a["Cm_a"], a["Cm_q"], a["Cm_de"]
+    CY0, CYb, CYp, CYr, CYda, CYdr = (a[f"CY_{k}"] for k in ("0", "b", "p", "r", "da", "dr"))
+    Cl0, Clb, Clp, Clr, Clda, Cldr = (a[f"Cl_{k}"] for k in ("0", "b", "p", "r", "da", "dr"))
+    Cn0, Cnb, Cnp, Cnr, Cnda, Cndr = (a[f"Cn_{k}"] for k in ("0", "b", "p", "r", "da", "dr"))
+    Ixx, Iyy, Izz, Ixz = ac.Ixx, ac.Iyy, ac.Izz, ac.Ixz
+    minus_Ixz = -Ixz
+    gamma = Ixx * Izz - Ixz * Ixz
+    # inverse of I = [[Ixx,0,-Ixz],[0,Iyy,0],[-Ixz,0,Izz]]
+    i11, i13, i22, i33 = Izz / gamma, Ixz / gamma, 1.0 / Iyy, Ixx / gamma
+    aero_on = switches.aero
+    thrust_on = switches.thrust
+    g = G0 if switches.gravity else 0.0
+    sqrt, atan2, asin, sin, cos = math.sqrt, math.atan2, math.asin, math.sin, math.cos
+    air_density = density
+
+    def forces(u: float, v: float, w: float, p: float, q: float, r: float, z_d: float,
+               de: float, da: float, dr: float, thrust: float) -> tuple[float, ...]:
+        V = sqrt(u * u + v * v + w * w)
+        rho = air_density(-z_d)
+        qbar = 0.5 * rho * V * V
+        X = Y = Z = L = M = N = 0.0
+        if V > 0.0:
+            alpha = atan2(w, u)
+            sin_beta = v / V
+            if sin_beta > 1.0:
+                sin_beta = 1.0
+            elif sin_beta < -1.0:
+                sin_beta = -1.0
+            beta = asin(sin_beta)
+            if aero_on:
+                two_V = 2.0 * V
+                qhat = q * c / V
+                phat = p * b / two_V
+                rhat = r * b / two_V
+                CL = CL0 + CLa * alpha + CLq * qhat + CLde * de
+                CD = CD0 + CDk * CL * CL
+                sa, ca = sin(alpha), cos(alpha)
+                qS = qbar * S
+                qSb = qS * b
+                X = qS * (CL * sa - CD * ca)
+                Y = qS * (CY0 + CYb * beta + CYp * phat + CYr * rhat + CYda * da + CYdr * dr)
+                Z = qS * (-CL * ca - CD * sa)
+                L = qSb * (Cl0 + Clb * beta + Clp * phat + Clr * rhat + Clda * da + Cldr * dr)
+                M = qS * c * (Cm0 + Cma * alpha + Cmq * qhat + Cmde * de)
+                N = qSb * (Cn0 + Cnb * beta + Cnp * phat + Cnr * rhat + Cnda * da + Cndr * dr)
+        else:
+            alpha = beta = 0.0
+        if thrust_on:
+            X += thrust
+        return X, Y, Z, L, M, N, V, alpha, beta, rho, qbar
+
+    def angular_acceleration(p: float, q: float, r: float, L: float, M: float,
+                             N: float) -> tuple[float, float, float]:
+        hx = Ixx * p - Ixz * r
+        hy = Iyy * q
+        hz = minus_Ixz * p + Izz * r
+        mx = L - (q * hz - r * hy)
+        my = M - (r * hx - p * hz)
+        mz = N - (p * hy - q * hx)
+        return i11 * mx + i13 * mz, i22 * my, i13 * mx + i33 * mz
+
+    def attitude(phi: float, theta: float, psi: float) -> tuple[float, ...]:
+        sphi, cphi = sin(phi), cos(phi)
+        sth, cth = sin(theta), cos(theta)
+        spsi, cpsi = sin(psi), cos(psi)
+        sphi_sth, cphi_sth = sphi * sth, cphi * sth
+        return (sphi, cphi, sth, cth, cth * cpsi, sphi_sth * cpsi - cphi * spsi, cphi_sth * cpsi + sphi * spsi,
+                cth * spsi, sphi_sth * spsi + cphi * cpsi, cphi_sth * spsi - sphi * cpsi,
+                -sth, sphi * cth, cphi * cth)
+
+    def state_derivative(u: float, v: float, w: float, p: float, q: float, r: float,
+                         phi: float, theta: float, psi: float, z_d: float,
+                         de: float, da: float, dr: float, thrust: float,
+                         wn: float, we: float, wd: float,
+                         pg: float, qg: float, rg: float) -> tuple[float, ...]:
+        (sphi, cphi, sth, cth,
+         r11, r12, r13, r21, r22, r23, r31, r32, r33) = attitude(phi, theta, psi)
+        # the wind in body axes (R_bn = R_nb^T); aerodynamics see the air-relative motion
+        uw = r11 * wn + r21 * we + r31 * wd
+        vw = r12 * wn + r22 * we + r32 * wd
+        ww = r13 * wn + r23 * we + r33 * wd
+        X, Y, Z, L, M, N = forces(u - uw, v - vw, w - ww, p - pg, q - qg, r - rg, z_d,
+                                  de, da, dr, thrust)[:6]
+        # translational dynamics (body axes, inertial velocity)
+        g_cth = g * cth
+        udot = r * v - q * w + X / m - g * sth
+        vdot = p * w - r * u + Y / m + g_cth * sphi
+        wdot = q * u - p * v + Z / m + g_cth * cphi
+        pdot, qdot, rdot = angular_acceleration(p, q, r, L, M, N)
+        # Euler-angle kinematics (3-2-1)
+        qs_rc = q * sphi + r * cphi
+        phidot = p + qs_rc * sth / cth
+        thetadot = q * cphi - r * sphi
+        psidot = qs_rc / cth
+        # body -> NED: the velocity over the ground
+        xdot = r11 * u + r12 * v + r13 * w
+        ydot = r21 * u + r22 * v + r23 * w
+        zdot = r31 * u + r32 * v + r33 * w
+        return udot, vdot, wdot, pdot, qdot, rdot, phidot, thetadot, psidot, xdot, ydot, zdot
+
+    mg = m * G0
+
+    def outputs(u: float, v: float, w: float, p: float, q: float, r: float,
+                phi: float, theta: float, psi: float, z_d: float,
+                de: float, da: float, dr: float, thrust: float,
+                wn: float, we: float, wd: float,
+                pg: float, qg: float, rg: float) -> tuple[float, ...]:
+        r11, r12, r13, r21, r22, r23, r31, r32, r33 = attitude(phi, theta, psi)[4:]
+        uw = r11 * wn + r21 * we + r31 * wd
+        vw = r12 * wn + r22 * we + r32 * wd
+        ww = r13 * wn + r23 * we + r33 * wd
+        X, Y, Z, L, M, N, V, alpha, beta, rho, qbar = forces(
+            u - uw, v - vw, w - ww, p - pg, q - qg, r - rg, z_d, de, da, dr, thrust)
+        pdot, qdot, rdot = angular_acceleration(p, q, r, L, M, N)
+        xdot = r11 * u + r12 * v + r13 * w
+        ydot = r21 * u + r22 * v + r23 * w
+        zdot = r31 * u + r32 * v + r33 * w
+        V_ground = sqrt(xdot * xdot + ydot * ydot)
+        return (V, alpha, beta, X / mg, Y / mg, Z / mg, pdot, qdot, rdot, rho, qbar,
+                V_ground, atan2(ydot, xdot), atan2(-zdot, V_ground))
+
+    return forces, angular_acceleration, attitude, state_derivative, outputs
+
+
 class AirframeModel:
     """Equations of motion of one aircraft with a given mass [kg] (fixed at construction)."""
 
@@ -91,7 +234,7 @@ class AirframeModel:
         self.switches = switches or Switches()
         self._inertia = (ac.Ixx, ac.Iyy, ac.Izz, ac.Ixz)
         (self._forces, self._angular_acceleration, self._attitude, self._state_derivative,
-         self._outputs) = self._build_kernels()
+         self._outputs) = build_kernels(ac, self._mass, self.switches)
 
     @property
     def mass(self) -> float:
@@ -101,148 +244,6 @@ class AirframeModel:
     def __reduce__(self) -> tuple[type[AirframeModel], tuple[Aircraft, float, Switches]]:
         """Pickle and copy by the construction arguments (the kernels are closures)."""
         return type(self), (self.aircraft, self._mass, self.switches)
-
-    def _build_kernels(self) -> tuple[Callable[..., tuple[float, ...]], ...]:
-        """The evaluation functions, with every constant bound as a closure variable:
-
-        ``forces(u, v, w, p, q, r, z_d, de, da, dr, thrust)`` of the AIR-RELATIVE velocity
-        and rates: the tuple of ``forces_moments``;
-        ``angular_acceleration(p, q, r, L, M, N)``: (pdot, qdot, rdot);
-        ``attitude(phi, theta, psi)``: sin, cos of phi, sin, cos of theta and the 9 elements
-        of the body->NED rotation matrix, row-wise;
-        ``state_derivative(u, v, w, p, q, r, phi, theta, psi, z_d, de, da, dr, thrust,
-        wn, we, wd, pg, qg, rg)``: the 12 state derivatives (positions x_n, y_e do not enter
-        the dynamics), the RK4 hot path; ``outputs(same arguments)``: the tuple of
-        ``output_values``.
-        """
-        ac = self.aircraft
-        S, b, c = ac.S, ac.b, ac.c
-        a = ac.aero
-        CL0, CLa, CLq, CLde = a["CL_0"], a["CL_a"], a["CL_q"], a["CL_de"]
-        CD0, CDk = a["CD_0"], a["CD_k"]
-        Cm0, Cma, Cmq, Cmde = a["Cm_0"], a["Cm_a"], a["Cm_q"], a["Cm_de"]
-        CY0, CYb, CYp, CYr, CYda, CYdr = (a[f"CY_{k}"] for k in ("0", "b", "p", "r", "da", "dr"))
-        Cl0, Clb, Clp, Clr, Clda, Cldr = (a[f"Cl_{k}"] for k in ("0", "b", "p", "r", "da", "dr"))
-        Cn0, Cnb, Cnp, Cnr, Cnda, Cndr = (a[f"Cn_{k}"] for k in ("0", "b", "p", "r", "da", "dr"))
-        m = self._mass
-        Ixx, Iyy, Izz, Ixz = self._inertia
-        minus_Ixz = -Ixz
-        gamma = Ixx * Izz - Ixz * Ixz
-        # inverse of I = [[Ixx,0,-Ixz],[0,Iyy,0],[-Ixz,0,Izz]]
-        i11, i13, i22, i33 = Izz / gamma, Ixz / gamma, 1.0 / Iyy, Ixx / gamma
-        aero_on = self.switches.aero
-        thrust_on = self.switches.thrust
-        g = G0 if self.switches.gravity else 0.0
-        sqrt, atan2, asin, sin, cos = math.sqrt, math.atan2, math.asin, math.sin, math.cos
-        air_density = density
-
-        def forces(u: float, v: float, w: float, p: float, q: float, r: float, z_d: float,
-                   de: float, da: float, dr: float, thrust: float) -> tuple[float, ...]:
-            V = sqrt(u * u + v * v + w * w)
-            rho = air_density(-z_d)
-            qbar = 0.5 * rho * V * V
-            X = Y = Z = L = M = N = 0.0
-            if V > 0.0:
-                alpha = atan2(w, u)
-                sin_beta = v / V
-                if sin_beta > 1.0:
-                    sin_beta = 1.0
-                elif sin_beta < -1.0:
-                    sin_beta = -1.0
-                beta = asin(sin_beta)
-                if aero_on:
-                    two_V = 2.0 * V
-                    qhat = q * c / V
-                    phat = p * b / two_V
-                    rhat = r * b / two_V
-                    CL = CL0 + CLa * alpha + CLq * qhat + CLde * de
-                    CD = CD0 + CDk * CL * CL
-                    sa, ca = sin(alpha), cos(alpha)
-                    qS = qbar * S
-                    qSb = qS * b
-                    X = qS * (CL * sa - CD * ca)
-                    Y = qS * (CY0 + CYb * beta + CYp * phat + CYr * rhat + CYda * da + CYdr * dr)
-                    Z = qS * (-CL * ca - CD * sa)
-                    L = qSb * (Cl0 + Clb * beta + Clp * phat + Clr * rhat + Clda * da + Cldr * dr)
-                    M = qS * c * (Cm0 + Cma * alpha + Cmq * qhat + Cmde * de)
-                    N = qSb * (Cn0 + Cnb * beta + Cnp * phat + Cnr * rhat + Cnda * da + Cndr * dr)
-            else:
-                alpha = beta = 0.0
-            if thrust_on:
-                X += thrust
-            return X, Y, Z, L, M, N, V, alpha, beta, rho, qbar
-
-        def angular_acceleration(p: float, q: float, r: float, L: float, M: float,
-                                 N: float) -> tuple[float, float, float]:
-            hx = Ixx * p - Ixz * r
-            hy = Iyy * q
-            hz = minus_Ixz * p + Izz * r
-            mx = L - (q * hz - r * hy)
-            my = M - (r * hx - p * hz)
-            mz = N - (p * hy - q * hx)
-            return i11 * mx + i13 * mz, i22 * my, i13 * mx + i33 * mz
-
-        def attitude(phi: float, theta: float, psi: float) -> tuple[float, ...]:
-            sphi, cphi = sin(phi), cos(phi)
-            sth, cth = sin(theta), cos(theta)
-            spsi, cpsi = sin(psi), cos(psi)
-            sphi_sth, cphi_sth = sphi * sth, cphi * sth
-            return (sphi, cphi, sth, cth, cth * cpsi, sphi_sth * cpsi - cphi * spsi, cphi_sth * cpsi + sphi * spsi,
-                    cth * spsi, sphi_sth * spsi + cphi * cpsi, cphi_sth * spsi - sphi * cpsi,
-                    -sth, sphi * cth, cphi * cth)
-
-        def state_derivative(u: float, v: float, w: float, p: float, q: float, r: float,
-                             phi: float, theta: float, psi: float, z_d: float,
-                             de: float, da: float, dr: float, thrust: float,
-                             wn: float, we: float, wd: float,
-                             pg: float, qg: float, rg: float) -> tuple[float, ...]:
-            (sphi, cphi, sth, cth,
-             r11, r12, r13, r21, r22, r23, r31, r32, r33) = attitude(phi, theta, psi)
-            # the wind in body axes (R_bn = R_nb^T); aerodynamics see the air-relative motion
-            uw = r11 * wn + r21 * we + r31 * wd
-            vw = r12 * wn + r22 * we + r32 * wd
-            ww = r13 * wn + r23 * we + r33 * wd
-            X, Y, Z, L, M, N = forces(u - uw, v - vw, w - ww, p - pg, q - qg, r - rg, z_d,
-                                      de, da, dr, thrust)[:6]
-            # translational dynamics (body axes, inertial velocity)
-            g_cth = g * cth
-            udot = r * v - q * w + X / m - g * sth
-            vdot = p * w - r * u + Y / m + g_cth * sphi
-            wdot = q * u - p * v + Z / m + g_cth * cphi
-            pdot, qdot, rdot = angular_acceleration(p, q, r, L, M, N)
-            # Euler-angle kinematics (3-2-1)
-            qs_rc = q * sphi + r * cphi
-            phidot = p + qs_rc * sth / cth
-            thetadot = q * cphi - r * sphi
-            psidot = qs_rc / cth
-            # body -> NED: the velocity over the ground
-            xdot = r11 * u + r12 * v + r13 * w
-            ydot = r21 * u + r22 * v + r23 * w
-            zdot = r31 * u + r32 * v + r33 * w
-            return udot, vdot, wdot, pdot, qdot, rdot, phidot, thetadot, psidot, xdot, ydot, zdot
-
-        mg = m * G0
-
-        def outputs(u: float, v: float, w: float, p: float, q: float, r: float,
-                    phi: float, theta: float, psi: float, z_d: float,
-                    de: float, da: float, dr: float, thrust: float,
-                    wn: float, we: float, wd: float,
-                    pg: float, qg: float, rg: float) -> tuple[float, ...]:
-            r11, r12, r13, r21, r22, r23, r31, r32, r33 = attitude(phi, theta, psi)[4:]
-            uw = r11 * wn + r21 * we + r31 * wd
-            vw = r12 * wn + r22 * we + r32 * wd
-            ww = r13 * wn + r23 * we + r33 * wd
-            X, Y, Z, L, M, N, V, alpha, beta, rho, qbar = forces(
-                u - uw, v - vw, w - ww, p - pg, q - qg, r - rg, z_d, de, da, dr, thrust)
-            pdot, qdot, rdot = angular_acceleration(p, q, r, L, M, N)
-            xdot = r11 * u + r12 * v + r13 * w
-            ydot = r21 * u + r22 * v + r23 * w
-            zdot = r31 * u + r32 * v + r33 * w
-            V_ground = sqrt(xdot * xdot + ydot * ydot)
-            return (V, alpha, beta, X / mg, Y / mg, Z / mg, pdot, qdot, rdot, rho, qbar,
-                    V_ground, atan2(ydot, xdot), atan2(-zdot, V_ground))
-
-        return forces, angular_acceleration, attitude, state_derivative, outputs
 
     # ------------------------------------------------------------------ forces
     def body_wind(self, x: Sequence[float], wind: Sequence[float] = STILL_AIR) -> tuple[float, float, float]:

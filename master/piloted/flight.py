@@ -107,9 +107,15 @@ def _source(options: FlightOptions, h: float, snapshot: Snapshot | None):
     return JoystickSource(profile, options.joystick)
 
 
+def _scheduled(sc: Scenario, options: FlightOptions) -> bool:
+    """Whether the scenario's failure also fires at its time (``[failure] trigger = "time"``
+    or ``--scheduled-failure``); by default a hand-flown failure fires on the switch only."""
+    return options.scheduled_failure or sc.failure_trigger == "time"
+
+
 def _parameters(sc: Scenario, options: FlightOptions) -> dict[str, Any]:
     params = {**sc.parameters, **sc.actuator_parameters(), **sc.wind_parameters()}
-    if sc.failure.get("mode", 0) and not options.scheduled_failure:
+    if sc.failure.get("mode", 0) and not _scheduled(sc, options):
         params["actuators.failure_time"] = -1.0      # armed for the switch only
     return params
 
@@ -231,7 +237,7 @@ def _fly_leg(sc: Scenario, system, options: FlightOptions, source, snapshot: Sna
             messages = sim.messages()
     t_end = sim.t0 + (len(pilot.log) - 1) * sc.step_size
     fail = min(state.switch_time if state.switch_time is not None else math.inf,
-               sc.failure_time if options.scheduled_failure and sc.failure_time is not None else math.inf)
+               sc.failure_time if _scheduled(sc, options) and sc.failure_time is not None else math.inf)
     return Leg(results, list(pilot.log), state.end, state.switch_time, fail if fail <= t_end else None,
                state.monitor_events, pacer.report(t_end - sim.t0), messages)
 
@@ -252,7 +258,7 @@ def _write_leg(leg: Leg, sc: Scenario, system, options: FlightOptions, out: Path
     write_replay(out / "replay.toml", replay)
     summary = {"scenario": sc.name, "source": sc.source, "description": sc.description, "controller": controller,
                "piloted": {"input": options.input, "end": leg.end,
-                           "failure_armed": "switch and scheduled time" if options.scheduled_failure else "switch",
+                           "failure_armed": "switch and scheduled time" if _scheduled(sc, options) else "switch",
                            "switch_time": leg.switch_time,
                            "failure_time": leg.failure_time, "monitor_events": leg.monitor_events,
                            "replay": str(out / "replay.toml"), **extra},

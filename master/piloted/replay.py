@@ -40,7 +40,8 @@ def replay_dict(raw: dict[str, Any], log: list[tuple[float, ...]], t0: float, h:
     out["controller"] = controller
     out["stop_time"] = t0 + (len(log) - 1) * h
     if failure_time is not None and raw.get("failure"):
-        out["failure"] = {**raw["failure"], "time": failure_time}
+        failure = {k: v for k, v in raw["failure"].items() if k != "trigger"}   # fired: at its time now
+        out["failure"] = {**failure, "time": failure_time}
     times = [t0 + k * h for k in range(len(log))]
     pilot: dict[str, Any] = {}
     for i, signal in enumerate(SIGNALS):
