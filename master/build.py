@@ -180,8 +180,9 @@ def default_ssp_path(out: Path = DEFAULT_OUT) -> Path:
 def build_project(out: Path = DEFAULT_OUT, force: bool = False, log=print, verbose: bool = False,
                   ssp: Path | None = None) -> Path | None:
     """What ``ftfc build`` builds, and every implicit build (run, campaign) too: the FMUs that
-    changed, then the default system archive if an FMU was built or the archive is missing or
-    older than one of them. Returns the archive's path (None if an FMU is missing)."""
+    changed, then the default system archive and the same system with the wind instance
+    (``<ssp>-wind.ssp``) if an FMU was built or an archive is missing or older than one of
+    them. Returns the default archive's path (None if an FMU is missing)."""
     from .system import write_default_ssp
 
     out = Path(out)
@@ -192,9 +193,10 @@ def build_project(out: Path = DEFAULT_OUT, force: bool = False, log=print, verbo
         log(f"{ssp}: not written, missing {', '.join(missing)}")
         return None
     newest = max(p.stat().st_mtime for p in paths)
-    if force or not ssp.is_file() or ssp.stat().st_mtime < newest:
-        write_default_ssp(out, ssp)
-        log(f"{ssp}: written")
-    elif verbose:
-        log(f"{ssp}: up to date")
+    for path, wind in ((ssp, False), (ssp.with_name(f"{ssp.stem}-wind{ssp.suffix}"), True)):
+        if force or not path.is_file() or path.stat().st_mtime < newest:
+            write_default_ssp(out, path, wind=wind)
+            log(f"{path}: written")
+        elif verbose:
+            log(f"{path}: up to date")
     return ssp

@@ -114,9 +114,14 @@ def add_wind(system: System, fmu_dir: Path) -> None:
     system.connections = list(system.connections) + list(WIND_CONNECTIONS)
 
 
-def write_default_ssp(fmu_dir: Path, path: Path, controller: str = "PI") -> Path:
-    """Write the project's default system (``ftfc build`` puts it at build/citation.ssp)."""
+def write_default_ssp(fmu_dir: Path, path: Path, controller: str = "PI", wind: bool = False) -> Path:
+    """Write the project's default system (``ftfc build`` puts it at build/citation.ssp), with
+    ``wind`` the same system with the wind instance (build/citation-wind.ssp; the Wind FMU's
+    defaults are still air: set its parameters to blow)."""
     system = default_system(fmu_dir, controller)
+    if wind:
+        add_wind(system, fmu_dir)
+        system.name = "citation-wind"
     prune_connections(system)
     for name, params in default_parameters().items():
         system.components[name].parameters.update(params)

@@ -61,3 +61,21 @@ def test_fmpy_ssp_matches_ftfc_run_with_jacobi(ssp, tmp_path):
         assert err < tol, f"{name}: max difference {err}"
     # the hardover really rolled the aircraft in both
     assert np.max(np.abs(theirs["airframe.phi"])) > math.radians(2.0)
+
+
+def test_the_wind_system_archive_validates_and_blows(fmu_dir, tmp_path):
+    """build/citation-wind.ssp: the default system plus the wind instance and its connections;
+    it validates, and flown by our master with a wind parameter set it feels the wind."""
+    from ftfc.run import run_scenario
+    from ftfc.scenario import scenario_from_dict
+    from ftfc.validate import validate_system
+    from ftfc_fmus.common.contract import WIND_CONNECTIONS
+
+    path = write_default_ssp(fmu_dir, tmp_path / "citation-wind.ssp", wind=True)
+    system = read_ssp(path)
+    assert "wind" in system.components and set(WIND_CONNECTIONS) <= set(system.connections)
+    assert all(not problems for problems in validate_system(path).values())
+    sc = scenario_from_dict({"system": str(path), "stop_time": 2.0}, "wind-ssp")
+    run = run_scenario(sc, fmu_dir=fmu_dir, build=False, plots=False,
+                       parameters={"wind.turbulence": 1, "wind.seed": 4})
+    assert run.results["wind.wind_d"].std() > 0.01
