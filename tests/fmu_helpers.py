@@ -11,6 +11,18 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
 
 
+def set_by_name(fmu: FMU2Slave, variables: dict, values: dict) -> None:
+    """Set variables of ``fmu`` by name, one call each, with the setter of their type."""
+    for name, value in values.items():
+        v = variables[name]
+        if v.type == "Real":
+            fmu.setReal([v.valueReference], [float(value)])
+        elif v.type == "Integer":
+            fmu.setInteger([v.valueReference], [int(value)])
+        else:
+            fmu.setBoolean([v.valueReference], [bool(value)])
+
+
 class Slave:
     """One instantiated FMU with name-based get/set (tests only; the master batches)."""
 
@@ -29,14 +41,7 @@ class Slave:
         self.time = start_time
 
     def set(self, values: dict) -> None:
-        for name, value in values.items():
-            v = self.vars[name]
-            if v.type == "Real":
-                self.fmu.setReal([v.valueReference], [float(value)])
-            elif v.type == "Integer":
-                self.fmu.setInteger([v.valueReference], [int(value)])
-            else:
-                self.fmu.setBoolean([v.valueReference], [bool(value)])
+        set_by_name(self.fmu, self.vars, values)
 
     def get(self, name: str):
         v = self.vars[name]
@@ -80,15 +85,7 @@ class LoggedInstance:
                              modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName="bad")
         self.fmu.instantiate(callbacks=self._cb, loggingOn=True)
         self.fmu.setupExperiment(startTime=0.0)
-        vars_ = {v.name: v for v in self.md.modelVariables}
-        for name, value in parameters.items():
-            v = vars_[name]
-            if v.type == "Real":
-                self.fmu.setReal([v.valueReference], [float(value)])
-            elif v.type == "Integer":
-                self.fmu.setInteger([v.valueReference], [int(value)])
-            else:
-                self.fmu.setBoolean([v.valueReference], [bool(value)])
+        set_by_name(self.fmu, {v.name: v for v in self.md.modelVariables}, parameters)
 
     def close(self) -> None:
         self.fmu.freeInstance()

@@ -247,12 +247,17 @@ def xvfb():
     exe = shutil.which("Xvfb")
     if exe is None:
         pytest.skip("Xvfb is not installed (Debian package xvfb; .ci/run installs it)")
-    display = f":{90 + os.getpid() % 100}"
-    proc = subprocess.Popen([exe, display, "-screen", "0", "1024x768x24", "-nolisten", "tcp"],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    time.sleep(1.0)
-    if proc.poll() is not None:
-        pytest.skip(f"Xvfb did not start on {display}")
+    # -displayfd: Xvfb picks a free display and writes its number once it accepts clients (no
+    # guessed number that another server may hold, no fixed sleep that a loaded machine outlasts)
+    read_end, write_end = os.pipe()
+    proc = subprocess.Popen([exe, "-displayfd", str(write_end), "-screen", "0", "1024x768x24", "-nolisten", "tcp"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, pass_fds=(write_end,))
+    os.close(write_end)
+    with os.fdopen(read_end) as ready:
+        number = ready.readline().strip()       # blocks until Xvfb is ready (or exits: "")
+    if not number or proc.poll() is not None:
+        pytest.skip("Xvfb did not start")
+    display = f":{number}"
     yield display
     proc.terminate()
     proc.wait()

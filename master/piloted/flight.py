@@ -181,16 +181,22 @@ class _LegState:
             while True:
                 time.sleep(PAUSE_POLL)
                 _, events = self.pilot.source.poll()
-                if INTERRUPT.is_set():
-                    events.add("quit")
-                for event in ("quit", "restart"):
-                    if event in events:
-                        self.end = event
-                        return False
+                if self._ends(events):
+                    return False
                 if "pause" in events:
                     return True
         finally:
             self.pacer.paused(time.perf_counter() - started)
+
+    def _ends(self, events: set[str]) -> bool:
+        """Whether ``events`` (or Ctrl-C) end this leg: quit or restart, kept in ``end``."""
+        if INTERRUPT.is_set():
+            events.add("quit")
+        for event in ("quit", "restart"):
+            if event in events:
+                self.end = event
+                return True
+        return False
 
     def on_step(self, k: int, t: float, hook) -> bool:
         """After point k: events, failure switch, snapshot, pacing."""
@@ -198,12 +204,8 @@ class _LegState:
         if "failure" in events:
             self.failure_switch(t)
         self.watch(t)
-        if INTERRUPT.is_set():
-            events.add("quit")
-        for event in ("quit", "restart"):
-            if event in events:
-                self.end = event
-                return False
+        if self._ends(events):
+            return False
         if "pause" in events and not self.pause(t):
             return False
         self.show(t)

@@ -37,14 +37,32 @@ NO_SCREEN_DRIVERS = ("offscreen", "dummy", "evdev")
 asks for one by name (SDL falls back to "offscreen" when there is no display at all)."""
 
 
+X11_TRIES = 10
+"""Times SDL's video is started before a display named in DISPLAY counts as absent: SDL opens
+the X display twice in a row (a probe, then the device), and an X server may refuse the
+second connection right after the first one closed (seen with Xvfb: about 1 in 5 immediate
+reconnects fail, SDL then falls back to its offscreen driver)."""
+
+
+def _init_video(sdl2) -> str | None:
+    """Start SDL's video on a real screen if there is one: None, or an error text."""
+    wanted = os.environ.get("SDL_VIDEODRIVER", "")
+    for attempt in range(X11_TRIES if os.environ.get("DISPLAY") else 1):
+        if sdl2.SDL_InitSubSystem(sdl2.SDL_INIT_VIDEO) != 0:
+            return sdl_error(sdl2)
+        driver = (sdl2.SDL_GetCurrentVideoDriver() or b"").decode()
+        if driver not in NO_SCREEN_DRIVERS or wanted == driver:
+            return None
+        sdl2.SDL_QuitSubSystem(sdl2.SDL_INIT_VIDEO)
+        time.sleep(0.05 * (attempt + 1))
+    return f"no X11/Wayland display (DISPLAY is {os.environ.get('DISPLAY', 'not set')})"
+
+
 def _open(sdl2, title: str, hidden: bool = False):
     """SDL video, a window and a renderer, or an error text."""
-    if sdl2.SDL_InitSubSystem(sdl2.SDL_INIT_VIDEO) != 0:
-        return None, None, sdl_error(sdl2)
-    driver = (sdl2.SDL_GetCurrentVideoDriver() or b"").decode()
-    if driver in NO_SCREEN_DRIVERS and os.environ.get("SDL_VIDEODRIVER", "") != driver:
-        sdl2.SDL_QuitSubSystem(sdl2.SDL_INIT_VIDEO)
-        return None, None, f"no X11/Wayland display (DISPLAY is {os.environ.get('DISPLAY', 'not set')})"
+    error = _init_video(sdl2)
+    if error is not None:
+        return None, None, error
     flags = sdl2.SDL_WINDOW_HIDDEN if hidden else sdl2.SDL_WINDOW_SHOWN
     window = sdl2.SDL_CreateWindow(title.encode(), sdl2.SDL_WINDOWPOS_CENTERED, sdl2.SDL_WINDOWPOS_CENTERED,
                                    WIDTH, HEIGHT, flags)
