@@ -135,6 +135,7 @@ def fly(duration: float, manoeuvres: Sequence[Manoeuvre] = (), feedback: bool = 
             if name in meas:
                 rec[name][k] = meas[name]
         rec["de_m"][k], rec["da_m"][k], rec["dr_m"][k] = measured
+        rec["thrust"][k] = model.applied_thrust(tr.thrust)   # the airframe's thrust_applied
         rec["de"][k], rec["da"][k], rec["dr"][k] = applied
         rec["phi"][k], rec["theta"][k], rec["psi"][k] = phi, theta, psi
         rec["p_true"][k], rec["r_true"][k], rec["beta_true"][k] = p, r, out["beta"]

@@ -41,14 +41,14 @@ def test_reconstruction_inverts_the_airframe_and_matches_the_regressors():
         thrust = 3000.0
         out = model.outputs(x, de, da, dr, thrust)
         args = (out["V"], out["alpha"], out["beta"], x[3], x[4], x[5], out["pdot"], out["qdot"], out["rdot"],
-                out["Ax"], out["Ay"], out["Az"], -x[11], de, da, dr)
+                out["Ax"], out["Ay"], out["Az"], -x[11], thrust, de, da, dr)
         rows.append(args)
         M = measurements(*args, k)
         z, A = M[:, 6], M[:, :6]
         X, Y, Z = model.forces_moments(x, de, da, dr, thrust)[:3]
         qS = out["qbar"] * k.S
-        # forces: aero + thrust along x (CX_0 absorbs T / (qbar S)), exactly
-        assert z[0] == pytest.approx(X / qS, rel=1e-12)
+        # forces: aerodynamic only (the thrust input is removed from CX), exactly
+        assert z[0] == pytest.approx((X - thrust) / qS, rel=1e-12)
         assert z[1] == pytest.approx(Y / qS, rel=1e-12, abs=1e-15)
         assert z[2] == pytest.approx(Z / qS, rel=1e-12)
         # the linear channels: z = A theta_truth to rounding (eq. 1.6 inverts I wdot = M - w x Iw)
@@ -218,6 +218,17 @@ def test_nominal_primary_derivatives_with_sensor_noise():
         assert abs(_error(out, name)) <= 0.05 * abs(AERO[name]), (name, out[name][-1])
 
 
+def test_thrust_is_removed_from_the_measured_CX():
+    # the truth model's CX at alpha = q = de = 0: -(CD_0 + CD_k CL_0^2) (lift and drag in wind axes)
+    cx_aero_0 = -(AERO["CD_0"] + AERO["CD_k"] * AERO["CL_0"] ** 2)
+    flight = data.nominal(noisy=False)
+    out = identify(flight["time"], flight)
+    assert abs(out["CX_0"][-1] - cx_aero_0) <= 0.02 * abs(cx_aero_0), out["CX_0"][-1]
+    # without the thrust input CX_0 absorbs T / (qbar S) (about 0.031 here): far off
+    blind = identify(flight["time"], {**flight, "thrust": np.zeros_like(flight["thrust"])})
+    assert blind["CX_0"][-1] - cx_aero_0 > 0.02, blind["CX_0"][-1]
+
+
 def _reset_times(out, channel):
     r = out[f"resets_{channel}"]
     return out["time"][np.flatnonzero(np.diff(r)) + 1]
@@ -340,8 +351,9 @@ def test_zero_and_nonfinite_inputs_are_skipped():
     model = IdentifierModel()
     before = model.real_outputs()
     assert not model.step_signals(0.0, *([0.0] * len(IDENTIFIER_INPUTS)))
-    assert not model.step_signals(0.0, 90.0, math.nan, *([0.0] * 14))
-    assert not model.step_signals(0.0, 20.0, *([0.0] * 15))           # below V_min
+    n = len(IDENTIFIER_INPUTS)
+    assert not model.step_signals(0.0, 90.0, math.nan, *([0.0] * (n - 2)))
+    assert not model.step_signals(0.0, 20.0, *([0.0] * (n - 1)))      # below V_min
     assert np.array_equal(model.real_outputs(), before) and model.updates == 0
 
 

@@ -50,7 +50,7 @@ class Airframe(ComponentSlave):
                       f"sensor noise standard deviation on {', '.join(names)} (0: none)")
         self.integer("noise_seed", 1, "parameter", "seed of the sensor noise generator")
         starts = {"de": default.de, "thrust": default.thrust, "de_trim": default.de,
-                  "thrust_trim": default.thrust}
+                  "thrust_trim": default.thrust, "thrust_applied": default.thrust}
         for name in AIRFRAME_INPUTS:
             self.signal(name, "input", starts.get(name, 0.0))
         for name in AIRFRAME_OUTPUTS:
@@ -109,6 +109,7 @@ class Airframe(ComponentSlave):
                   + tuple(x[:11]) + (-x[11],))
         d = self.__dict__
         d.update(zip(_TRUTH_NAMES, values))
+        d["thrust_applied"] = self._model.applied_thrust(self.thrust)
         truth = _measured_of(values)
         d.update(zip(_TRUE_NAMES, truth))
         if self._noise.enabled:

@@ -324,6 +324,11 @@ class AirframeModel:
         return self._outputs(x[0], x[1], x[2], x[3], x[4], x[5], x[6], x[7], x[8], x[11],
                              de, da, dr, thrust, *wind)
 
+    def applied_thrust(self, thrust: float) -> float:
+        """The thrust [N] the model applies along body x for the thrust input (0 with the
+        thrust switch off): the thrust contained in the specific force Ax."""
+        return thrust if self.switches.thrust else 0.0
+
     def outputs(self, x: Sequence[float], de: float, da: float, dr: float, thrust: float,
                 wind: Sequence[float] = STILL_AIR) -> dict[str, float]:
         """Measured quantities at state x with held inputs and wind (noise-free), by name.

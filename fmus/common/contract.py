@@ -39,6 +39,7 @@ SIGNALS: dict[str, tuple[str, str]] = {
     "qbar": ("Pa", "dynamic pressure (of the air-relative speed)"),
     "de_trim": ("rad", "trim elevator deflection"),
     "thrust_trim": ("N", "trim thrust"),
+    "thrust_applied": ("N", "thrust the airframe applies along body x (what Ax contains)"),
     # airframe inputs / actuator outputs (applied, after the failure block)
     "de": ("rad", "applied elevator deflection (positive trailing edge down)"),
     "da": ("rad", "applied aileron deflection (positive gives negative rolling moment)"),
@@ -106,11 +107,13 @@ AIRFRAME_INPUTS = ("de", "da", "dr", "thrust") + WIND_OUTPUTS
 """The six wind inputs default to 0 (still air) when no wind instance feeds them."""
 AIRFRAME_OUTPUTS = ("V", "alpha", "beta", "p", "q", "r", "phi", "theta", "psi", "h", "x_n", "y_e",
                     "u", "v", "w", "Ax", "Ay", "Az", "pdot", "qdot", "rdot", "rho", "qbar",
-                    "V_ground", "chi", "gamma", "de_trim", "thrust_trim")
+                    "V_ground", "chi", "gamma", "de_trim", "thrust_trim", "thrust_applied")
 ACTUATOR_INPUTS = ("de_cmd", "da_cmd", "dr_cmd", "fail", "alpha")
 ACTUATOR_OUTPUTS = ("de", "da", "dr", "de_m", "da_m", "dr_m", "failed")
 IDENTIFIER_INPUTS = ("V", "alpha", "beta", "p", "q", "r", "pdot", "qdot", "rdot", "Ax", "Ay", "Az",
-                     "h", "de_m", "da_m", "dr_m")
+                     "h", "thrust", "de_m", "da_m", "dr_m")
+"""The identifier's thrust input is the airframe's ``thrust_applied`` (the thrust behind the
+published Ax, hence no delay), removed from the measured CX."""
 IDENTIFIER_OUTPUTS = (ESTIMATES
                       + tuple(f"{k}_{c}" for c in CHANNELS
                               for k in ("innov", "metric", "threshold", "acorr", "mavg", "var", "resets"))
@@ -137,6 +140,7 @@ def _connections() -> list[tuple[str, str, str, str]]:
     conns += [("actuators", s, "airframe", s) for s in ("de", "da", "dr")]
     conns += [("airframe", "alpha", "actuators", "alpha")]
     conns += [("airframe", s, "identifier", s) for s in IDENTIFIER_INPUTS if s in AIRFRAME_OUTPUTS]
+    conns += [("airframe", "thrust_applied", "identifier", "thrust")]
     conns += [("actuators", s, "identifier", s) for s in ("de_m", "da_m", "dr_m")]
     conns += [("airframe", s, "controller", s)
               for s in ("p", "q", "r", "V", "alpha", "beta", "phi", "theta", "h", "de_trim")]

@@ -263,8 +263,8 @@ class IdentifierModel(KeepsViews):
     # ------------------------------------------------------------------ update
     def step_signals(self, t: float, V: float, alpha: float, beta: float, p: float, q: float,
                      r: float, pdot: float, qdot: float, rdot: float, Ax: float, Ay: float,
-                     Az: float, h: float, de_m: float, da_m: float, dr_m: float) -> bool:
-        """One sample of the identifier inputs (SI, rad, Ax..Az in g) at time t [s].
+                     Az: float, h: float, thrust: float, de_m: float, da_m: float, dr_m: float) -> bool:
+        """One sample of the identifier inputs (SI, rad, Ax..Az in g, thrust [N]) at time t [s].
 
         The deflections used are those of ``deflection_delay`` calls earlier (the first
         call's while there is no history). Returns False (and changes nothing else) when the
@@ -279,7 +279,7 @@ class IdentifierModel(KeepsViews):
             de_m, da_m, dr_m = history.pop(0)
         if not (V >= self._V_min and V > 0.0):
             return False
-        args = (V, alpha, beta, p, q, r, pdot, qdot, rdot, Ax, Ay, Az, h, de_m, da_m, dr_m)
+        args = (V, alpha, beta, p, q, r, pdot, qdot, rdot, Ax, Ay, Az, h, thrust, de_m, da_m, dr_m)
         if not math.isfinite(sum(args)):    # inf - inf and nan give nan
             return False
         self.step(t, measurements_into(self._M, *args, self._reconstruction))

@@ -8,8 +8,9 @@ The identifier model runs sample by sample over a recorded flight exactly as the
 
 A results file has a ``time`` column and one column per ``instance.variable``; the identifier
 inputs are taken from the columns of the instances that feed them in the system
-(``contract.CONNECTIONS``: ``airframe.V`` ... ``airframe.h``, ``actuators.de_m`` ...), or,
-when a source column is missing, from a recorded ``identifier.<input>`` column.
+(``contract.CONNECTIONS``: ``airframe.V`` ... ``airframe.h``, ``airframe.thrust_applied``,
+``actuators.de_m`` ...), or, when a source column is missing, from a recorded
+``identifier.<input>`` column (for the thrust: also ``airframe.thrust`` or ``pilot.thrust``).
 
 Time convention (the FMU's): the value at ``time[k]`` is what the identifier publishes at
 that communication point, i.e. after the updates with the samples at ``time[0..k-1]``;
@@ -58,17 +59,23 @@ def read_results(path: str | Path, columns: list[str] | None = None) -> np.ndarr
     return out
 
 
+FALLBACK_COLUMNS: dict[str, tuple[str, ...]] = {"thrust": ("airframe.thrust", "pilot.thrust")}
+"""Columns tried for an identifier input after its source and ``identifier.<input>``: a
+recording without ``airframe.thrust_applied`` (older runs, or only the inputs recorded)
+gives the thrust the airframe was commanded, the same value in the project's systems."""
+
+
 def input_columns(names: tuple[str, ...] | list[str]) -> dict[str, str]:
-    """Results column of each identifier input, from the system's connections."""
+    """Results column of each identifier input, from the system's connections (then
+    ``identifier.<input>``, then :data:`FALLBACK_COLUMNS`)."""
     sources = {dst_var: f"{src}.{src_var}" for src, src_var, dst, dst_var in CONNECTIONS
                if dst == "identifier"}
     cols = {}
     for name in IDENTIFIER_INPUTS:
-        col = sources.get(name, f"identifier.{name}")
-        if col not in names:
-            col = f"identifier.{name}"
-        if col not in names:
-            raise KeyError(f"results have no column {sources.get(name, col)!r} (nor identifier.{name}) "
+        tried = (sources.get(name, f"identifier.{name}"), f"identifier.{name}") + FALLBACK_COLUMNS.get(name, ())
+        col = next((c for c in tried if c in names), None)
+        if col is None:
+            raise KeyError(f"results have no column {tried[0]!r} (nor {', '.join(tried[1:])}) "
                            f"for identifier input {name!r}")
         cols[name] = col
     return cols

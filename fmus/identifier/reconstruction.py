@@ -15,9 +15,10 @@ batch; the padding never changes the estimates (see ``rls``).
 Conventions and approximations:
 
 - Ax, Ay, Az arrive in g (specific force, aero + thrust) and are converted with G0.
-- The airframe's Ax contains the thrust, so the measured CX is (X_aero + T) / (qbar S): the
-  thrust term T / (qbar S) has no regressor of its own and is absorbed by CX_0 (it is
-  constant only while airspeed and thrust are).
+- The airframe's Ax contains the thrust T applied along body x (the identifier's ``thrust``
+  input, the airframe's ``thrust_applied``), which is removed: CX = (m g0 Ax - T) / (qbar S)
+  is the aerodynamic force coefficient only, so CX_0 no longer absorbs T / (qbar S) (which
+  changes with airspeed and thrust).
 - Density is computed on board from the altitude with the ISA model of seed 000
   (``common.atmosphere.density``); mass is a parameter (default: the data file), inertia and
   geometry come from the data file.
@@ -100,7 +101,7 @@ def reconstruction_constants(k: Aircraft) -> ReconstructionConstants:
         Izz_Iyy=k.Izz - k.Iyy, Ixx_Izz=k.Ixx - k.Izz, Iyy_Ixx=k.Iyy - k.Ixx, half_b=0.5 * k.b)
 
 
-def _rows(V, alpha, beta, p, q, r, pdot, qdot, rdot, Ax, Ay, Az, rho, de, da, dr,
+def _rows(V, alpha, beta, p, q, r, pdot, qdot, rdot, Ax, Ay, Az, rho, thrust, de, da, dr,
           kc: ReconstructionConstants) -> tuple:
     """The 6 x 7 entries of M (:func:`measurements`) row after row, from the inputs and the
     air density rho [kg/m3]: the formulas of eq. 1.5-1.8, shared by the array and the
@@ -108,7 +109,7 @@ def _rows(V, alpha, beta, p, q, r, pdot, qdot, rdot, Ax, Ay, Az, rho, de, da, dr
     S, b, c, mg, Ixx, Iyy, Izz, Ixz, Izz_Iyy, Ixx_Izz, Iyy_Ixx, half_b = kc
     qS = 0.5 * rho * V * V * S
     qSb = qS * b
-    CX = mg * Ax / qS
+    CX = (mg * Ax - thrust) / qS
     CY = mg * Ay / qS
     CZ = mg * Az / qS
     Cl = (pdot * Ixx + q * r * Izz_Iyy - (p * q + rdot) * Ixz) / qSb
@@ -128,18 +129,19 @@ def _rows(V, alpha, beta, p, q, r, pdot, qdot, rdot, Ax, Ay, Az, rho, de, da, dr
             one, beta, phat, rhat, da, dr, Cn)
 
 
-def measurements(V, alpha, beta, p, q, r, pdot, qdot, rdot, Ax, Ay, Az, h, de, da, dr,
+def measurements(V, alpha, beta, p, q, r, pdot, qdot, rdot, Ax, Ay, Az, h, thrust, de, da, dr,
                  k: Aircraft):
     """Padded regressors and measured coefficients of the six channels, in one array.
 
-    Arguments are the identifier inputs in SI units and radians (Ax, Ay, Az in g), either
+    Arguments are the identifier inputs in SI units and radians (Ax, Ay, Az in g, thrust
+    [N] the thrust contained in Ax), either
     floats (one sample) or equal-shape arrays (samples). V must be positive.
 
     Returns ``M`` of shape (..., 6, 7): row c is channel c (X, Y, Z, L, M, N) with
     ``M[..., c, :6]`` its regressor (eq. 1.7-1.8, zero-padded) and ``M[..., c, 6]`` its
     measured coefficient (eq. 1.5-1.6: CX, CY, CZ, Cl, Cm, Cn).
     """
-    flat = _rows(V, alpha, beta, p, q, r, pdot, qdot, rdot, Ax, Ay, Az, air_density(h), de, da, dr,
+    flat = _rows(V, alpha, beta, p, q, r, pdot, qdot, rdot, Ax, Ay, Az, air_density(h), thrust, de, da, dr,
                  reconstruction_constants(k))
     out = np.array(flat, dtype=float)
     if out.ndim > 1:
@@ -154,7 +156,7 @@ _PACK_M = struct.Struct(f"={len(CHANNEL_NAMES) * (NPAR + 1)}d").pack_into
 
 def measurements_into(out: np.ndarray, V: float, alpha: float, beta: float, p: float, q: float,
                       r: float, pdot: float, qdot: float, rdot: float, Ax: float, Ay: float,
-                      Az: float, h: float, de: float, da: float, dr: float,
+                      Az: float, h: float, thrust: float, de: float, da: float, dr: float,
                       kc: ReconstructionConstants) -> np.ndarray:
     """:func:`measurements` of one sample (floats), written into ``out`` (6, 7), a
     C-contiguous float64 array, which is returned: the FMU's per-step path.
@@ -164,5 +166,5 @@ def measurements_into(out: np.ndarray, V: float, alpha: float, beta: float, p: f
     the aircraft quantities come precomputed in ``kc`` (:func:`reconstruction_constants`).
     """
     _PACK_M(out, 0, *_rows(V, alpha, beta, p, q, r, pdot, qdot, rdot, Ax, Ay, Az, density(h),
-                           de, da, dr, kc))
+                           thrust, de, da, dr, kc))
     return out
