@@ -20,7 +20,8 @@ from ftfc_fmus.identifier.reconstruction import constants, measurements
 from ftfc_fmus.identifier.rls import BatchRLS
 
 AERO = citation().aero
-CAL = {"calibration_start": data.CALIBRATION[0], "calibration_end": data.CALIBRATION[1]}
+CAL = {"calibration_start": data.CALIBRATION[0], "calibration_end": data.CALIBRATION[1], "threshold_mode": 0}
+"""The calibrated mode (threshold_mode 0) these tests were written for (test_detection: mode 1)."""
 LINEAR = ("Y", "L", "M", "N")   # channels whose truth model is exactly linear in the regressors
 
 
@@ -187,7 +188,8 @@ def test_bad_settings_name_the_parameter(name, value):
 
 def test_settings_defaults_and_names():
     s = settings()
-    assert s["P0"] == 1e4 and s["monitor"] == 2 and all(s[f"lambda_{c}"] == 1.0 for c in CHANNELS)
+    assert s["P0"] == 1e4 and s["monitor"] == 3 and s["threshold_mode"] == 1
+    assert all(s[f"lambda_{c}"] == 1.0 for c in CHANNELS)
     assert s["mass"] == citation().mass
     assert {f"prior_{n}" for n in ESTIMATES} <= set(PARAMETERS)
     assert not set(PARAMETERS) & set(IDENTIFIER_OUTPUTS)      # no name clash with the outputs
@@ -208,7 +210,12 @@ def test_nominal_derivatives_from_open_loop_3211s():
     for c in LINEAR:
         for name in CHANNELS[c]:
             assert abs(_error(out, name)) <= max(0.10 * abs(AERO[name]), 0.01), (name, out[name][-1])
-    assert all(out[f"resets_{c}"][-1] == 0 for c in CHANNELS)
+    # defaults (false-alarm-rate thresholds): no reset on the lateral channels; X, Z (not
+    # linear in their regressors) and M (prior bias of Cm_q at P0 = 1e4) may reset on this
+    # noise-free flight (docs/identifier.md); the calibrated mode resets nothing
+    assert all(out[f"resets_{c}"][-1] == 0 for c in ("Y", "L", "N"))
+    calibrated = identify(flight["time"], flight, threshold_mode=0, monitor=2)
+    assert all(calibrated[f"resets_{c}"][-1] == 0 for c in CHANNELS)
 
 
 def test_nominal_primary_derivatives_with_sensor_noise():
@@ -248,7 +255,11 @@ def test_aileron_hardover_detection_and_reidentification(noisy, monitor):
     for c in ("X", "Z", "M"):
         assert out[f"resets_{c}"][-1] == 0, c                    # 61 s after the failure
     assert t[-1] >= tf + 60.0
-    assert not out["fault_detected"][t <= tf].any() and out["fault_detected"][-1]
+    # fault_detected: one pulse (L and N fired together), from the reset until L, N re-arm
+    fd = out["fault_detected"]
+    rises = t[1:][fd[1:] & ~fd[:-1]]
+    assert len(rises) == 1 and tf < rises[0] <= tf + 0.5, rises
+    assert not fd[-1]
     # 10 s of excitation after the reset
     k = np.searchsorted(t, _reset_times(out, "L")[0] + 10.0)
     cl_da, cn_da, cy_da = AERO["Cl_da"], AERO["Cn_da"], AERO["CY_da"]

@@ -94,7 +94,8 @@ del _name, _c
 DISCRETE: dict[str, tuple[str, str]] = {
     "fail": ("Boolean", "activate the configured actuator failure (latched)"),
     "failed": ("Boolean", "the actuator failure is active"),
-    "fault_detected": ("Boolean", "a covariance reset happened after the calibration window"),
+    "fault_detected": ("Boolean", "a reset of a channel the control laws use (L, M, N) is pending: "
+                                  "true from the reset until the channel re-arms, one rising edge per event"),
     "reset": ("Boolean", "reset the controller integrators on a rising edge"),
     **{f"resets_{c}": ("Integer", f"number of covariance resets of channel {c}") for c in CHANNELS},
 }
@@ -118,6 +119,9 @@ IDENTIFIER_OUTPUTS = (ESTIMATES
                       + tuple(f"{k}_{c}" for c in CHANNELS
                               for k in ("innov", "metric", "threshold", "acorr", "mavg", "var", "resets"))
                       + ("fault_detected",))
+CONTROL_CHANNELS = ("L", "M", "N")
+"""The identifier channels whose estimates the control laws use (the rotational model of
+``controller.rotational``): only their resets raise ``fault_detected``."""
 PILOT_INPUTS = ("p_ref", "q_ref", "beta_ref")
 CONTROLLER_INPUTS = (PILOT_INPUTS + ("p", "q", "r", "V", "alpha", "beta", "phi", "theta", "h",
                                      "de_m", "da_m", "dr_m", "de_trim", "reset") + ESTIMATES)

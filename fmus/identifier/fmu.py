@@ -55,8 +55,8 @@ class Identifier(ComponentSlave):
         d["updates"] = m.updates
         if m.reset_count != self._published_resets:     # resets change rarely
             d.update(zip(_RESETS, m.resets.tolist()))
-            d["fault_detected"] = m.fault_detected
             self._published_resets = m.reset_count
+        d["fault_detected"] = m.fault_detected
 
     def do_step(self, current_time: float, step_size: float) -> bool:
         if self._model.step_signals(current_time, *self._inputs(self.__dict__)):

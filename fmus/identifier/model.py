@@ -25,15 +25,24 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from ..common.aircraft import citation
-from ..common.contract import CHANNELS, ESTIMATES
+from ..common.contract import CHANNELS, CONTROL_CHANNELS, ESTIMATES
 from ..common.parameters import Param
 from .monitors import MONITOR_NAMES, InnovationMonitors
+from .normalization import NoiseVariance, threshold
 from .reconstruction import CHANNEL_NAMES, NPAR, constants, measurements_into, reconstruction_constants
 from .rls import BatchRLS
 from .views import KeepsViews
 
-DEFAULT_MONITOR = 2
-"""Moving average of the squared innovation (eq. 1.10): see docs/identifier.md for the study."""
+DEFAULT_MONITOR = 3
+"""Windowed variance (eq. 1.11) of the normalized innovation: it ignores the slowly varying
+bias a model error gives in turns (the moving average of squares, the calibrated mode's choice
+in the monitor study, counts it); see docs/identifier.md, "False-alarm-rate thresholds"."""
+
+THRESHOLD_MODES = {0: "calibrated", 1: "false-alarm rate"}
+"""Values of the ``threshold_mode`` parameter."""
+
+DEFAULT_THRESHOLD_MODE = 1
+"""False-alarm-rate thresholds on the normalized innovation (docs/identifier.md)."""
 
 
 def _parameters() -> dict[str, tuple[str, Any, str | None, str]]:
@@ -43,6 +52,19 @@ def _parameters() -> dict[str, tuple[str, Any, str | None, str]]:
                     "innovation monitor that triggers covariance resets: 0 none, 1 autocorrelation "
                     "(eq. 1.9), 2 moving average of the squared innovation (eq. 1.10), 3 variance (eq. 1.11)"),
         "P0": ("Real", 1.0e4, "1", "initial and reset covariance P0 (P = P0 I)"),
+        "threshold_mode": ("Integer", DEFAULT_THRESHOLD_MODE, None,
+                           "0: thresholds calibrated on the calibration window's peak (raw innovation); "
+                           "1: monitors on the innovation normalized by its predicted standard deviation, "
+                           "thresholds from false_alarms_per_hour"),
+        "false_alarms_per_hour": ("Real", 0.01, "1/h",
+                                  "threshold_mode 1: target false-alarm rate per channel per flight hour "
+                                  "(an upper bound for a correct model with white noise)"),
+        "noise_time_constant": ("Real", 120.0, "s",
+                                "threshold_mode 1: time constant of the on-line measurement-noise "
+                                "variance estimate"),
+        "noise_rise_time": ("Real", 120.0, "s",
+                            "threshold_mode 1: time constant of the noise variance estimate when a sample "
+                            "is above it (samples clipped at 9 sigma^2 once armed)"),
     }
     for c in CHANNELS:
         table[f"lambda_{c}"] = ("Real", 1.0, "1", f"forgetting factor of channel {c}, in (0, 1]")
@@ -157,6 +179,12 @@ def settings(**values: Any) -> dict[str, Any]:
     def bad(name: str, rule: str) -> SettingsError:
         return SettingsError(f"{name} = {out[name]!r}: {rule}")
 
+    if out["threshold_mode"] not in THRESHOLD_MODES:
+        raise bad("threshold_mode", "unknown mode (0 calibrated, 1 false-alarm rate)")
+    if not out["false_alarms_per_hour"] > 0.0:
+        raise bad("false_alarms_per_hour", "must be positive")
+    if not out["noise_time_constant"] > 0.0:
+        raise bad("noise_time_constant", "must be positive")
     if out["monitor"] not in MONITOR_NAMES:
         raise bad("monitor", "unknown monitor (0 none, 1 autocorrelation, 2 moving average, 3 variance)")
     for c in CHANNELS:
@@ -218,6 +246,13 @@ class IdentifierModel(KeepsViews):
         self._floor = np.full(C, s["innovation_floor"] ** 2)
         self._cal = (s["calibration_start"], s["calibration_end"])
         self._holdoff = s["reset_holdoff"]
+        self._normalized = s["threshold_mode"] == 1
+        self.noise = NoiseVariance(C, s["noise_time_constant"], s["innovation_floor"], s["noise_rise_time"])
+        self._residual = np.zeros(C)
+        self._nu = np.zeros(C)
+        self._t_first = self._t_last = None
+        self._control = np.array([c in CONTROL_CHANNELS for c in CHANNEL_NAMES])
+        self.fault_events = 0
         self._a_priori = s["innovation_a_priori"]
         self._V_min = s["V_min"]
         self.deflection_delay = s["deflection_delay"]
@@ -247,6 +282,17 @@ class IdentifierModel(KeepsViews):
     def report(self) -> np.ndarray:
         """Per-channel reals (6 kinds x 6 channels, rows ``REPORT_KINDS``); a view."""
         return self._out[len(ESTIMATES):].reshape(len(REPORT_KINDS), len(CHANNEL_NAMES))
+
+    @property
+    def normalized_innovation(self) -> np.ndarray:
+        """threshold_mode 1: the last a-priori innovations divided by their predicted standard
+        deviation, per channel (what the monitors see); a copy."""
+        return self._nu.copy()
+
+    @property
+    def noise_std(self) -> np.ndarray:
+        """threshold_mode 1: the current measurement-noise standard deviation estimates."""
+        return np.sqrt(self.noise.var)
 
     def estimates(self) -> dict[str, float]:
         """The 31 current estimates by name."""
@@ -294,12 +340,17 @@ class IdentifierModel(KeepsViews):
         """
         estimates, innov, metric, threshold, acorr, monitors, metric_source = self._views
         rls = self.rls
-        if self._a_priori:
-            innov[:] = rls.update_augmented(M)[0]
+        if self._normalized:
+            e = rls.update_augmented(M, self._residual)[0]
+            innov[:] = e if self._a_priori else self._residual
+            self.monitors.update(self._normalize(t, e), monitors)
         else:
-            rls.update_augmented(M, innov)
+            if self._a_priori:
+                innov[:] = rls.update_augmented(M)[0]
+            else:
+                rls.update_augmented(M, innov)
+            self.monitors.update(innov, monitors)
         rls.W.take(_EST_W_IDX, out=estimates, mode="clip")   # indices valid: no 'raise' buffering
-        self.monitors.update(innov, monitors)
         self.updates += 1
         if not self.monitor:
             return
@@ -310,7 +361,7 @@ class IdentifierModel(KeepsViews):
         if not self._calibrated:
             t0, t1 = self._cal
             if t < t1:
-                if t >= t0:
+                if t >= t0 and not self._normalized:
                     peak = self.peak
                     np.maximum(peak[0], np.abs(acorr), out=peak[0])
                     np.maximum(peak[1:], self._out[_MAVG_VAR].reshape(2, _NC), out=peak[1:])
@@ -323,12 +374,38 @@ class IdentifierModel(KeepsViews):
             armed = self._armed
             armed |= ~exceed & (t - self._last_reset >= self._holdoff)
             self._disarmed = not all(armed.tolist())
+            self.fault_detected = not all(armed[self._control].tolist())
         if any(exceed.tolist()):            # (a list of 6 bools is tested faster than the array)
             fire = exceed & self._armed
             if any(fire.tolist()):
                 self._reset(t, fire)
 
+    def _normalize(self, t: float, e: np.ndarray) -> np.ndarray:
+        """The a-priori innovations e normalized by their predicted standard deviation (with
+        the noise variance before this sample), then the noise variance updated with e."""
+        s_ratio = self.rls.s_over_lambda
+        nu = self.noise.normalize(e, s_ratio, self._nu)
+        dt = 0.0 if self._t_last is None else t - self._t_last
+        if self._t_first is None:
+            self._t_first = t
+        self._t_last = t
+        if t >= self._cal[0]:       # after the start-up transient of the estimates
+            self.noise.update(e, s_ratio, dt, ~self._armed, self._calibrated)
+        return nu
+
+    def _sample_time(self) -> float:
+        """Mean interval [s] between the updates made so far (0.01 s before two updates)."""
+        if self.updates < 2:
+            return 0.01
+        return (self._t_last - self._t_first) / (self.updates - 1)
+
     def _set_thresholds(self) -> None:
+        if self._normalized:
+            s = self.settings
+            auto = np.full(_NC, threshold(self._metric_row - 3, s["false_alarms_per_hour"],
+                                          self._sample_time(), s["n_av"], s["window"], s["k_gap"]))
+            self._views.threshold[:] = np.where(self._auto, auto, self._given)
+            return
         auto = np.multiply(self.peak[self._metric_row - 3], self._factor)
         np.maximum(auto, self._floor, out=auto)
         self._views.threshold[:] = auto if self._all_auto else np.where(self._auto, auto, self._given)
@@ -340,5 +417,7 @@ class IdentifierModel(KeepsViews):
         self._last_reset[fire] = t
         self._armed[fire] = False
         self._disarmed = True
-        self.fault_detected = True
+        if any(fire[self._control].tolist()):
+            self.fault_detected = True
+            self.fault_events += 1
         self.reset_times += [(t, c) for c, f in zip(CHANNEL_NAMES, fire) if f]

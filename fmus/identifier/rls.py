@@ -106,6 +106,8 @@ class BatchRLS(KeepsViews):
         # forgetting as one multiplication of W: 1/lambda on the P block, 1 (exact) elsewhere
         self._forget = np.ones((C, n + 1, n + 1))
         self._forget[:, :n, :n] = (1.0 / self.lam)[:, None, None]
+        self.s_over_lambda = np.ones(C)
+        """(1 + a'P a / lambda) of the last update per channel: var(e_prior) / sigma^2."""
         self._make_views()
 
     def _make_views(self) -> None:
@@ -157,6 +159,7 @@ class BatchRLS(KeepsViews):
             elif any(flags):
                 np.multiply(W, np.where(grows[:, None, None], self._forget, 1.0), W)
             s /= lam
+        self.s_over_lambda = s          # 1 + a'P a / lambda: var(e_prior) / sigma^2
         return e_prior, np.divide(e_prior, s, out=residual)
 
     def reset(self, channels: np.ndarray) -> None:

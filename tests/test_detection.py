@@ -1,0 +1,149 @@
+"""Issue 14: normalized innovations, false-alarm-rate thresholds, resets reaching the controller."""
+
+from __future__ import annotations
+
+import identifier_data as data
+import numpy as np
+import pytest
+from ftfc.run import run_scenario
+from ftfc_fmus.common.contract import CHANNELS, IDENTIFIER_INPUTS
+from ftfc_fmus.identifier.model import IdentifierModel
+from ftfc_fmus.identifier.monitors import InnovationMonitors
+from ftfc_fmus.identifier.normalization import sample_probability, thresholds
+
+NORMALIZED = {"threshold_mode": 1}
+LINEAR = ("Y", "L", "M", "N")     # channels whose truth model is exactly linear in the regressors
+
+
+def _normalized_innovations(flight, **settings) -> tuple[np.ndarray, np.ndarray]:
+    model = IdentifierModel(**settings)
+    rows = np.column_stack([flight[s] for s in IDENTIFIER_INPUTS])
+    nu = np.empty((len(rows), len(CHANNELS)))
+    for k, t in enumerate(flight["time"]):
+        model.step_signals(float(t), *rows[k])
+        nu[k] = model.normalized_innovation
+    return flight["time"], nu
+
+
+def test_normalized_innovation_of_a_correct_model_is_unit_white():
+    # P0 = 1e6: with 1e4 the prior (weight 1e-4 towards 0) biases the weakly excited rate
+    # derivatives, a model error the covariance does not describe (docs/identifier.md)
+    t, nu = _normalized_innovations(data.nominal(noisy=True), P0=1e6, **NORMALIZED)
+    settled = nu[t >= 30.0]
+    for i, c in enumerate(CHANNELS):
+        if c not in LINEAR:
+            continue
+        x = settled[:, i]
+        assert np.var(x) == pytest.approx(1.0, abs=0.2), (c, np.var(x))
+        for lag in (1, 2, 5):
+            rho = np.mean(x[lag:] * x[:-lag]) / np.var(x)
+            assert abs(rho) < 0.1, (c, lag, rho)      # white: sd of rho is 1/sqrt(2200) = 0.02
+
+
+def test_thresholds_are_the_quantiles_of_a_unit_white_sequence():
+    """Monte Carlo of unit normals through the monitors: each statistic exceeds its threshold
+    in a fraction p of the samples; the alarms (up-crossings) stay below the target rate."""
+    n_av, window, k_gap, dt = 50, 50, 2, 0.01
+    rate = 360.0                          # per hour: p = 1e-3 per sample at 100 Hz
+    p = sample_probability(rate, dt)
+    assert p == pytest.approx(1e-3)
+    limits = np.array(thresholds(rate, dt, n_av, window, k_gap))[:, None]
+    mon = InnovationMonitors(8, n_av, window, k_gap)
+    rng = np.random.default_rng(3)
+    n = 60_000
+    over = np.zeros((n, 3, 8), dtype=bool)
+    out = np.zeros((3, 8))
+    for k, x in enumerate(rng.standard_normal((n, 8))):
+        mon.update(x, out)
+        over[k] = np.abs(out) > limits
+    over = over[window:]
+    fraction = over.mean(axis=(0, 2))       # 480 000 samples per statistic: sd of fraction ~ 5 %
+    assert fraction == pytest.approx([p, p, p], rel=0.3), fraction
+    alarms = np.count_nonzero(over[1:] & ~over[:-1], axis=(0, 2))
+    hours = over.shape[0] * 8 * dt / 3600.0
+    assert np.all(alarms / hours <= rate), alarms / hours
+
+
+def test_thresholds_reject_bad_rates():
+    with pytest.raises(ValueError, match="false_alarms_per_hour"):
+        thresholds(0.0, 0.01, 50, 50, 2)
+
+
+def _rises(t, x):
+    x = np.asarray(x) > 0.5
+    return t[1:][x[1:] & ~x[:-1]]
+
+
+@pytest.mark.parametrize("noisy", [False, True], ids=["clean", "noisy"])
+def test_normalized_monitors_detect_the_hardover_and_stay_quiet_in_cruise(noisy):
+    """Default monitor (variance of the normalized innovation), P0 = 1e6 (a prior consistent
+    with the normalization): L, N, Y detect the hardover within 0.5 s, once; Y, L, M, N have
+    no other reset; one rising edge of fault_detected; no reset at all in the cruise flight.
+    (X and Z, whose truth is not linear in their regressors, reset in the large post-failure
+    elevator 3211s: a model error, not noise; they do not reach the controller.)"""
+    from ftfc_fmus.identifier.offline import identify
+    flight = data.hardover(noisy=noisy)
+    out = identify(flight["time"], flight, P0=1e6, calibration_end=35.0, **NORMALIZED)
+    t, tf = out["time"], data.FAILURE_TIME
+    for c in ("Y", "L", "M", "N"):
+        times = _rises(t, np.diff(out[f"resets_{c}"], prepend=0))
+        if c == "M":
+            assert len(times) == 0, times
+        else:
+            assert len(times) == 1 and tf < times[0] <= tf + 0.5, (c, times)
+    fd = _rises(t, out["fault_detected"])
+    assert len(fd) == 1 and tf < fd[0] <= tf + 0.5, fd
+    cruise = data.cruise(noisy=noisy)
+    quiet = identify(cruise["time"], cruise, P0=1e6, calibration_end=35.0, **NORMALIZED)
+    assert all(quiet[f"resets_{c}"][-1] == 0 for c in CHANNELS)
+
+
+def test_a_reset_of_an_unused_channel_does_not_reach_the_controller():
+    """X resets (forced by a tiny fixed threshold) leave fault_detected low; an L, M or N reset
+    raises it, once per event."""
+    flight = data.hardover(noisy=False)
+    from ftfc_fmus.identifier.offline import identify
+    out = identify(flight["time"], flight, P0=1e6, calibration_end=35.0, threshold_fixed_X=1e-12)
+    t = out["time"]
+    x_resets = _rises(t, np.diff(out["resets_X"], prepend=0))
+    assert len(x_resets) >= 1 and x_resets[0] < data.FAILURE_TIME
+    fd = _rises(t, out["fault_detected"])
+    assert len(fd) == 1 and data.FAILURE_TIME < fd[0] <= data.FAILURE_TIME + 0.5, fd
+
+
+def test_every_detected_failure_reaches_the_controller():
+    """Two separate L events (a fixed threshold that the two hardover transients exceed) give
+    two rising edges of fault_detected: the flag is a pulse, re-armed after each event."""
+    model = IdentifierModel(calibration_start=0.0, calibration_end=1.0, reset_holdoff=0.5, threshold_mode=0,
+                            monitor=2, threshold_fixed_L=1e-2, innovation_a_priori=True)
+    M = np.zeros((6, 7))
+    M[:, 0] = 1.0                        # constant regressor, measurement 0 ...
+    edges, last = [], False
+    for k in range(1000):
+        t = k * 0.01
+        M[3, 6] = 1.0 if 3.0 <= t < 3.2 or 7.0 <= t < 7.2 else 0.0    # ... two L steps
+        model.step(t, M)
+        if model.fault_detected and not last:
+            edges.append(t)
+        last = model.fault_detected
+    assert len(edges) == 2 and 3.0 <= edges[0] < 3.1 and 7.0 <= edges[1] < 7.1, edges
+    assert model.fault_events == 2 and not model.fault_detected
+
+
+def test_new_user_flight_has_no_false_alarm_and_detects_the_hardover(root, fmu_dir):
+    """Issue 14's flight (tests/data/new_user.toml) through the master with PI, default
+    identifier settings, sensor noise on: no reset before the failure at 70 s, L, N, Y
+    within 0.5 s after it, one rising edge of the controller's reset."""
+    noise = {"airframe.noise_rate": 0.001, "airframe.noise_angular_accel": 0.005,
+             "airframe.noise_accel": 0.001, "airframe.noise_angle": 0.001, "airframe.noise_airspeed": 0.1}
+    run = run_scenario(root / "tests" / "data" / "new_user.toml", controller="PI", out=None,
+                       fmu_dir=fmu_dir, plots=False, build=False, parameters=noise)
+    r = run.results
+    t = r.time
+    for c in CHANNELS:
+        times = _rises(t, np.diff(r[f"identifier.resets_{c}"], prepend=0))
+        assert not np.any(times < 70.0), (c, times)
+        if c in ("L", "N", "Y"):
+            assert len(times) >= 1 and 70.0 < times[0] <= 70.5, (c, times)
+    fd = _rises(t, r["identifier.fault_detected"])
+    assert len(fd) == 1 and 70.0 < fd[0] <= 70.5, fd
