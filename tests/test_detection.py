@@ -147,3 +147,25 @@ def test_new_user_flight_has_no_false_alarm_and_detects_the_hardover(root, fmu_d
             assert len(times) >= 1 and 70.0 < times[0] <= 70.5, (c, times)
     fd = _rises(t, r["identifier.fault_detected"])
     assert len(fd) == 1 and 70.0 < fd[0] <= 70.5, fd
+
+
+def test_detection_study_smoke_and_its_tables_recomputed_from_the_records(tmp_path, fmu_dir):
+    """Two 45 s study flights (one nominal, one aileron hardover at 30 s) on one worker: the
+    records are stored and the summary is recomputed from them."""
+    import json
+
+    from ftfc.study.detection import FlightSpec, flight_raw, run_detection_study, summarize
+    specs = [FlightSpec(7, 45.0), FlightSpec(8, 45.0, "hardover-aileron")]
+    raw = flight_raw(specs[1])
+    assert raw["failure"]["time"] == 30.0 and raw["parameters"]["airframe.noise_rate"] > 0.0
+    assert flight_raw(specs[0]) == flight_raw(FlightSpec(7, 45.0))        # a seed is a flight
+    summary = run_detection_study(tmp_path, specs, fmu_dir=fmu_dir, workers=1)
+    assert summary["errors"] == {}
+    records = json.loads((tmp_path / "records.json").read_text())
+    assert len(records) == 2
+    again = summarize(records)
+    assert again["false_alarms"] == summary["false_alarms"] and again["detection"] == summary["detection"]
+    hardover = summary["detection"]["hardover-aileron"]
+    assert hardover["flights"] == 1 and hardover["probability"] == 1.0
+    assert 0.0 < hardover["delay_median"] <= 0.5
+    assert summary["false_alarms"]["still"]["hours"] == pytest.approx((45.0 + 30.0) / 3600.0, rel=1e-3)
