@@ -169,3 +169,11 @@ def test_detection_study_smoke_and_its_tables_recomputed_from_the_records(tmp_pa
     assert hardover["flights"] == 1 and hardover["probability"] == 1.0
     assert 0.0 < hardover["delay_median"] <= 0.5
     assert summary["false_alarms"]["still"]["hours"] == pytest.approx((45.0 + 30.0) / 3600.0, rel=1e-3)
+
+
+@pytest.mark.parametrize("name, value", [("threshold_mode", 2), ("false_alarms_per_hour", 0.0),
+                                         ("noise_time_constant", -1.0), ("noise_rise_time", 0.0)])
+def test_bad_detection_settings_name_the_parameter(name, value):
+    from ftfc_fmus.identifier.model import SettingsError, settings
+    with pytest.raises(SettingsError, match=name):
+        settings(**{name: value})

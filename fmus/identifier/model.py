@@ -151,6 +151,15 @@ class SettingsError(ValueError):
     """An identifier setting is invalid; the message names it and its value."""
 
 
+def _check_threshold_mode(out: dict[str, Any], bad) -> None:
+    """The settings of the false-alarm-rate thresholds (``bad(name, rule)`` makes the error)."""
+    if out["threshold_mode"] not in THRESHOLD_MODES:
+        raise bad("threshold_mode", "unknown mode (0 calibrated, 1 false-alarm rate)")
+    for name in ("false_alarms_per_hour", "noise_time_constant", "noise_rise_time"):
+        if not out[name] > 0.0:
+            raise bad(name, "must be positive")
+
+
 def settings(**values: Any) -> dict[str, Any]:
     """All settings with defaults filled in, validated.
 
@@ -179,12 +188,7 @@ def settings(**values: Any) -> dict[str, Any]:
     def bad(name: str, rule: str) -> SettingsError:
         return SettingsError(f"{name} = {out[name]!r}: {rule}")
 
-    if out["threshold_mode"] not in THRESHOLD_MODES:
-        raise bad("threshold_mode", "unknown mode (0 calibrated, 1 false-alarm rate)")
-    if not out["false_alarms_per_hour"] > 0.0:
-        raise bad("false_alarms_per_hour", "must be positive")
-    if not out["noise_time_constant"] > 0.0:
-        raise bad("noise_time_constant", "must be positive")
+    _check_threshold_mode(out, bad)
     if out["monitor"] not in MONITOR_NAMES:
         raise bad("monitor", "unknown monitor (0 none, 1 autocorrelation, 2 moving average, 3 variance)")
     for c in CHANNELS:
