@@ -45,6 +45,7 @@ def main() -> None:
     s = run_detection_study(args.out, specs, args.controller, DEFAULT_OUT, args.workers, identifier)
     print(f"{len(specs)} flights of {args.duration:g} s, {args.workers} workers, "
           f"{time.perf_counter() - t0:.1f} s wall; identifier {identifier or 'defaults'}; errors {s['errors']}")
+    print(f"lowest airspeed flown {s['V_min']:.1f} m/s")
     print("false alarms per channel per flight hour:")
     for wind, a in s["false_alarms"].items():
         rates = " ".join(f"{c} {a['per_hour'][c]:.2f}" for c in CHANNELS)

@@ -4,8 +4,10 @@ Randomized flights, each one scenario built from a seed (:func:`flight_raw`): tr
 random altitude and airspeed of the envelope, then a random pilot program of
 ``ftfc.pilot`` segments (turns at 15-45 deg of bank held 10-30 s, climbs and descents,
 airspeed changes of up to +-15 m/s flown with the airspeed loop, doublets and 3211s on p, q
-or beta), flown with thrust held (no airspeed assigned) or with the airspeed loop; sensor
-noise on; still air or light turbulence. A failure flight adds one case of
+or beta), flown with the airspeed loop or with thrust held (no airspeed assigned: then no
+climbs, descents or airspeed changes and banks up to 30 deg only, since with the trim thrust
+a 200 m climb or a long 45 deg turn bleeds the airspeed down towards the stall); sensor
+noise on; still air or light turbulence. Each record keeps the lowest airspeed flown. A failure flight adds one case of
 :data:`FAILURE_CASES` at a random time.
 
 - **False alarms**: every covariance reset of a nominal flight, and every reset before the
@@ -66,9 +68,10 @@ def _event(rng: np.random.Generator, t: float, heading: float, h: float, V: floa
            airspeed_loop: bool) -> tuple[list[dict[str, Any]], float, float, float, float]:
     """One random pilot event starting at t: its segments, the time it ends and the heading
     [deg], altitude and airspeed it leaves."""
-    kind = rng.choice(["turn", "altitude", "airspeed" if airspeed_loop else "altitude", "doublet", "3211"])
+    kind = rng.choice(["turn", "altitude" if airspeed_loop else "turn", "airspeed" if airspeed_loop else "3211",
+                       "doublet", "3211"])
     if kind == "turn":
-        bank = float(rng.uniform(15.0, 45.0))
+        bank = float(rng.uniform(15.0, 45.0 if airspeed_loop else 30.0))
         hold = float(rng.uniform(10.0, 30.0))
         rate = G0 * math.tan(bank * DEG) / V / DEG           # deg/s in the held bank
         sign = 1.0 if rng.random() < 0.5 else -1.0
@@ -78,7 +81,7 @@ def _event(rng: np.random.Generator, t: float, heading: float, h: float, V: floa
         return [seg], t + hold + 12.0, heading, h, V
     if kind == "altitude":
         h = float(np.clip(h + rng.choice([-1.0, 1.0]) * rng.uniform(100.0, 300.0), 800.0, 5000.0))
-        return [{"type": "wings_level", "start": t, "altitude": h}], t + 30.0, heading, h, V
+        return [{"type": "wings_level", "start": t, "altitude": h, "airspeed": V}], t + 30.0, heading, h, V
     if kind == "airspeed":
         V = float(np.clip(V + rng.uniform(-15.0, 15.0), 75.0, 120.0))
         return [{"type": "wings_level", "start": t, "airspeed": V}], t + 30.0, heading, h, V
@@ -138,11 +141,12 @@ class DetectionJob:
         raw = flight_raw(self.spec)
         raw["parameters"].update({f"identifier.{k}": v for k, v in self.identifier.items()})
         sc = scenario_from_dict(raw, source=raw["name"])
-        record = [f"identifier.resets_{c}" for c in CHANNELS]
+        record = [f"identifier.resets_{c}" for c in CHANNELS] + ["airframe.V"]
         run = run_scenario(sc, controller=self.controller, out=None, fmu_dir=self.fmu_dir, build=False,
                            plots=False, record=record)
-        return {"record": flight_record(self.spec, run.results.time,
-                                        {c: run.results[f"identifier.resets_{c}"] for c in CHANNELS})}
+        res = run.results
+        rec = flight_record(self.spec, res.time, {c: res[f"identifier.resets_{c}"] for c in CHANNELS})
+        return {"record": {**rec, "V_min": float(np.min(res["airframe.V"]))}}
 
 
 def flight_record(spec: FlightSpec, time: np.ndarray, resets: dict[str, np.ndarray]) -> dict[str, Any]:
@@ -186,7 +190,9 @@ def summarize(records: list[dict[str, Any]], detect_window: float = 10.0) -> dic
         d["delay_median"] = float(np.median(d["delays"])) if n else None
         d["delay_p95"] = float(np.percentile(d["delays"], 95)) if n else None
         d["fired"] = {c: k / n for c, k in d["fired"].items()} if n else {}
-    return {"false_alarms": alarms, "detection": cases, "detect_window": detect_window}
+    lowest = [rec["V_min"] for rec in records if rec.get("V_min") is not None]
+    return {"false_alarms": alarms, "detection": cases, "detect_window": detect_window,
+            "V_min": min(lowest) if lowest else None}
 
 
 def study_specs(n_nominal: int, n_per_case: int, seed: int = 0, duration: float = 120.0,
