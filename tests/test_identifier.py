@@ -20,7 +20,8 @@ from ftfc_fmus.identifier.reconstruction import constants, measurements
 from ftfc_fmus.identifier.rls import BatchRLS
 
 AERO = citation().aero
-CAL = {"calibration_start": data.CALIBRATION[0], "calibration_end": data.CALIBRATION[1]}
+CAL = {"calibration_start": data.CALIBRATION[0], "calibration_end": data.CALIBRATION[1], "threshold_mode": 0}
+"""The calibrated mode (threshold_mode 0) these tests were written for (test_detection: mode 1)."""
 LINEAR = ("Y", "L", "M", "N")   # channels whose truth model is exactly linear in the regressors
 
 
@@ -41,14 +42,14 @@ def test_reconstruction_inverts_the_airframe_and_matches_the_regressors():
         thrust = 3000.0
         out = model.outputs(x, de, da, dr, thrust)
         args = (out["V"], out["alpha"], out["beta"], x[3], x[4], x[5], out["pdot"], out["qdot"], out["rdot"],
-                out["Ax"], out["Ay"], out["Az"], -x[11], de, da, dr)
+                out["Ax"], out["Ay"], out["Az"], -x[11], thrust, de, da, dr)
         rows.append(args)
         M = measurements(*args, k)
         z, A = M[:, 6], M[:, :6]
         X, Y, Z = model.forces_moments(x, de, da, dr, thrust)[:3]
         qS = out["qbar"] * k.S
-        # forces: aero + thrust along x (CX_0 absorbs T / (qbar S)), exactly
-        assert z[0] == pytest.approx(X / qS, rel=1e-12)
+        # forces: aerodynamic only (the thrust input is removed from CX), exactly
+        assert z[0] == pytest.approx((X - thrust) / qS, rel=1e-12)
         assert z[1] == pytest.approx(Y / qS, rel=1e-12, abs=1e-15)
         assert z[2] == pytest.approx(Z / qS, rel=1e-12)
         # the linear channels: z = A theta_truth to rounding (eq. 1.6 inverts I wdot = M - w x Iw)
@@ -187,7 +188,8 @@ def test_bad_settings_name_the_parameter(name, value):
 
 def test_settings_defaults_and_names():
     s = settings()
-    assert s["P0"] == 1e4 and s["monitor"] == 2 and all(s[f"lambda_{c}"] == 1.0 for c in CHANNELS)
+    assert s["P0"] == 1e4 and s["monitor"] == 3 and s["threshold_mode"] == 1
+    assert all(s[f"lambda_{c}"] == 1.0 for c in CHANNELS)
     assert s["mass"] == citation().mass
     assert {f"prior_{n}" for n in ESTIMATES} <= set(PARAMETERS)
     assert not set(PARAMETERS) & set(IDENTIFIER_OUTPUTS)      # no name clash with the outputs
@@ -208,7 +210,12 @@ def test_nominal_derivatives_from_open_loop_3211s():
     for c in LINEAR:
         for name in CHANNELS[c]:
             assert abs(_error(out, name)) <= max(0.10 * abs(AERO[name]), 0.01), (name, out[name][-1])
-    assert all(out[f"resets_{c}"][-1] == 0 for c in CHANNELS)
+    # defaults (false-alarm-rate thresholds): no reset on the lateral channels; X, Z (not
+    # linear in their regressors) and M (prior bias of Cm_q at P0 = 1e4) may reset on this
+    # noise-free flight (docs/identifier.md); the calibrated mode resets nothing
+    assert all(out[f"resets_{c}"][-1] == 0 for c in ("Y", "L", "N"))
+    calibrated = identify(flight["time"], flight, threshold_mode=0, monitor=2)
+    assert all(calibrated[f"resets_{c}"][-1] == 0 for c in CHANNELS)
 
 
 def test_nominal_primary_derivatives_with_sensor_noise():
@@ -216,6 +223,17 @@ def test_nominal_primary_derivatives_with_sensor_noise():
     out = identify(flight["time"], flight)
     for name in ("Cl_da", "Cm_de", "Cn_dr", "Cl_p", "Cm_q", "Cn_r"):
         assert abs(_error(out, name)) <= 0.05 * abs(AERO[name]), (name, out[name][-1])
+
+
+def test_thrust_is_removed_from_the_measured_CX():
+    # the truth model's CX at alpha = q = de = 0: -(CD_0 + CD_k CL_0^2) (lift and drag in wind axes)
+    cx_aero_0 = -(AERO["CD_0"] + AERO["CD_k"] * AERO["CL_0"] ** 2)
+    flight = data.nominal(noisy=False)
+    out = identify(flight["time"], flight)
+    assert abs(out["CX_0"][-1] - cx_aero_0) <= 0.02 * abs(cx_aero_0), out["CX_0"][-1]
+    # without the thrust input CX_0 absorbs T / (qbar S) (about 0.031 here): far off
+    blind = identify(flight["time"], {**flight, "thrust": np.zeros_like(flight["thrust"])})
+    assert blind["CX_0"][-1] - cx_aero_0 > 0.02, blind["CX_0"][-1]
 
 
 def _reset_times(out, channel):
@@ -237,7 +255,11 @@ def test_aileron_hardover_detection_and_reidentification(noisy, monitor):
     for c in ("X", "Z", "M"):
         assert out[f"resets_{c}"][-1] == 0, c                    # 61 s after the failure
     assert t[-1] >= tf + 60.0
-    assert not out["fault_detected"][t <= tf].any() and out["fault_detected"][-1]
+    # fault_detected: one pulse (L and N fired together), from the reset until L, N re-arm
+    fd = out["fault_detected"]
+    rises = t[1:][fd[1:] & ~fd[:-1]]
+    assert len(rises) == 1 and tf < rises[0] <= tf + 0.5, rises
+    assert not fd[-1]
     # 10 s of excitation after the reset
     k = np.searchsorted(t, _reset_times(out, "L")[0] + 10.0)
     cl_da, cn_da, cy_da = AERO["Cl_da"], AERO["Cn_da"], AERO["CY_da"]
@@ -340,8 +362,9 @@ def test_zero_and_nonfinite_inputs_are_skipped():
     model = IdentifierModel()
     before = model.real_outputs()
     assert not model.step_signals(0.0, *([0.0] * len(IDENTIFIER_INPUTS)))
-    assert not model.step_signals(0.0, 90.0, math.nan, *([0.0] * 14))
-    assert not model.step_signals(0.0, 20.0, *([0.0] * 15))           # below V_min
+    n = len(IDENTIFIER_INPUTS)
+    assert not model.step_signals(0.0, 90.0, math.nan, *([0.0] * (n - 2)))
+    assert not model.step_signals(0.0, 20.0, *([0.0] * (n - 1)))      # below V_min
     assert np.array_equal(model.real_outputs(), before) and model.updates == 0
 
 
