@@ -171,8 +171,74 @@ def test_detection_study_smoke_and_its_tables_recomputed_from_the_records(tmp_pa
     assert summary["false_alarms"]["still"]["hours"] == pytest.approx((45.0 + 30.0) / 3600.0, rel=1e-3)
 
 
+def test_excitation_gate_keeps_a_noise_only_regressor_out_of_the_estimate():
+    """Errors in variables: z = 0.143 beta + noise with beta measured as noise only (no
+    excitation) for 60 s, then a beta doublet. Without the gate RLS pulls the slope towards 0
+    and shrinks its covariance as if it knew it; with the gate the covariance along beta stays
+    near P0 (the doublet meets the prior) and the innovation is the measured one."""
+    from ftfc_fmus.identifier.excitation import RegressorGate
+    from ftfc_fmus.identifier.rls import BatchRLS
+
+    rng = np.random.default_rng(3)
+    n = 6000
+    beta = np.zeros(n)
+    beta_m = beta + 1e-3 * rng.standard_normal(n)
+    z = 0.143 * beta + 1e-4 * rng.standard_normal(n)
+    P_beta = {}
+    for snr in (0.0, 3.0):
+        rls = BatchRLS(1e4, np.zeros((1, 2)), np.ones(1), np.ones((1, 2), bool))
+        gate = RegressorGate((1, 2), snr, 0.1, 120.0)
+        for k in range(n):
+            M = np.array([[1.0, beta_m[k], z[k]]])
+            e_measured = z[k] - M[0, :2] @ rls.theta[0]
+            gate.apply(M, 0.01, rls.W[:, :2, 2])
+            e = rls.update_augmented(M)[0]
+            assert e[0] == pytest.approx(e_measured, abs=1e-12)      # the prediction is not lagged
+        P_beta[snr] = rls.P[0, 1, 1]
+    assert P_beta[0.0] < 0.05 * 1e4          # without the gate: 1 / (1e-4 + 6000 x 1e-6) = 164
+    assert P_beta[3.0] > 10.0 * P_beta[0.0]  # with it: the low-pass keeps 1/20 of the noise, 0.3 % passes
+
+
+def test_excitation_gate_passes_an_excited_regressor():
+    from ftfc_fmus.identifier.excitation import RegressorGate
+
+    gate = RegressorGate((1, 2), 3.0, 0.1, 120.0)
+    rng = np.random.default_rng(4)
+    for _ in range(300):                     # noise only: learn its level
+        gate.apply(np.array([[1.0, 1e-3 * rng.standard_normal(), 0.0]]), 0.01, np.zeros((1, 2)))
+    M = np.array([[1.0, 0.02, 0.0]])         # a 20-sd step
+    gate.apply(M, 0.01, np.zeros((1, 2)))
+    assert gate.excited[0, 1] and M[0, 1] == 0.02 and not gate.excited[0, 0]
+    assert np.sqrt(gate.noise2[0, 1]) == pytest.approx(1e-3, rel=0.25)
+
+
+def test_detection_cli_smoke_tables_and_tradeoff_from_the_stored_flights(tmp_path, fmu_dir):
+    """``ftfc detection`` with one 40 s nominal flight: the results folder, the summary
+    recomputed from the records, and the stored flight re-identified offline with the study's
+    own settings gives the flown record back (the trade-off curve's premise)."""
+    import json
+
+    from ftfc.cli import main
+    from ftfc.study.detection import reidentify_flight, summarize
+    out = tmp_path / "det"
+    assert main(["detection", "--out", str(out), "--flights", "1", "--per-case", "0", "--duration", "40",
+                 "--workers", "1", "--fmu-dir", str(fmu_dir)]) == 0
+    for name in ("records.json", "summary.json", "tables.md", "tradeoff.json", "tradeoff.png", "index.html"):
+        assert (out / name).is_file(), name
+    records = json.loads((out / "records.json").read_text())
+    summary = json.loads((out / "summary.json").read_text())
+    assert summarize(records)["false_alarms"] == summary["false_alarms"]
+    rec = records[0]
+    again = reidentify_flight(out / "flights" / f"{rec['name']}.npz", rec)
+    assert again["resets"] == rec["resets"]
+    rows = json.loads((out / "tradeoff.json").read_text())
+    assert [r["false_alarms_per_hour_target"] for r in rows] == [1e-3, 1e-2, 1e-1, 1.0, 10.0]
+    assert summary["false_alarms"]["still"]["hours"] == pytest.approx(40.0 / 3600.0, rel=1e-2)
+
+
 @pytest.mark.parametrize("name, value", [("threshold_mode", 2), ("false_alarms_per_hour", 0.0),
-                                         ("noise_time_constant", -1.0), ("noise_rise_time", 0.0)])
+                                         ("noise_time_constant", -1.0), ("noise_rise_time", 0.0),
+                                         ("excitation_snr", -1.0), ("excitation_time", 0.0)])
 def test_bad_detection_settings_name_the_parameter(name, value):
     from ftfc_fmus.identifier.model import SettingsError, settings
     with pytest.raises(SettingsError, match=name):

@@ -27,9 +27,10 @@ import numpy as np
 from ..common.aircraft import citation
 from ..common.contract import CHANNELS, CONTROL_CHANNELS, ESTIMATES
 from ..common.parameters import Param
+from .excitation import RegressorGate
 from .monitors import MONITOR_NAMES, InnovationMonitors
 from .normalization import NoiseVariance, threshold
-from .reconstruction import CHANNEL_NAMES, NPAR, constants, measurements_into, reconstruction_constants
+from .reconstruction import CHANNEL_NAMES, NPAR, air_density, constants, measurements_into, reconstruction_constants
 from .rls import BatchRLS
 from .views import KeepsViews
 
@@ -37,6 +38,12 @@ DEFAULT_MONITOR = 3
 """Windowed variance (eq. 1.11) of the normalized innovation: it ignores the slowly varying
 bias a model error gives in turns (the moving average of squares, the calibrated mode's choice
 in the monitor study, counts it); see docs/identifier.md, "False-alarm-rate thresholds"."""
+
+GATED_CHANNELS = ("Y", "L", "M", "N")
+"""Channels whose regressors pass the excitation gate (excitation.py). Not X and Z: their
+truth is not linear in their regressors (wind-axis lift and drag), their residual is a
+manoeuvre-correlated model error, and withholding the unexcited alpha information moved that
+error into the arming time (Z reset at 30.01 s on tests/data/new_user.toml with the gate)."""
 
 THRESHOLD_MODES = {0: "calibrated", 1: "false-alarm rate"}
 """Values of the ``threshold_mode`` parameter."""
@@ -65,6 +72,12 @@ def _parameters() -> dict[str, tuple[str, Any, str | None, str]]:
         "noise_rise_time": ("Real", 120.0, "s",
                             "threshold_mode 1: time constant of the noise variance estimate when a sample "
                             "is above it (samples clipped at 9 sigma^2 once armed)"),
+        "excitation_snr": ("Real", 3.0, "1", "excitation gate (Y, L, M, N): a regressor informs the update only "
+                           "while it deviates from its low-pass by more than this many noise sd (0: off)"),
+        "qbar_weighting": ("Boolean", True, None,
+                           "weight each sample's regressors and measurements by its dynamic pressure (over "
+                           "the first update's): the coefficients' sensor noise scales as 1/qbar"),
+        "excitation_time": ("Real", 0.1, "s", "excitation gate: time constant of the low-passed regressors"),
     }
     for c in CHANNELS:
         table[f"lambda_{c}"] = ("Real", 1.0, "1", f"forgetting factor of channel {c}, in (0, 1]")
@@ -155,7 +168,9 @@ def _check_threshold_mode(out: dict[str, Any], bad) -> None:
     """The settings of the false-alarm-rate thresholds (``bad(name, rule)`` makes the error)."""
     if out["threshold_mode"] not in THRESHOLD_MODES:
         raise bad("threshold_mode", "unknown mode (0 calibrated, 1 false-alarm rate)")
-    for name in ("false_alarms_per_hour", "noise_time_constant", "noise_rise_time"):
+    if out["excitation_snr"] < 0.0:
+        raise bad("excitation_snr", "must be >= 0 (0: no excitation gate)")
+    for name in ("false_alarms_per_hour", "noise_time_constant", "noise_rise_time", "excitation_time"):
         if not out[name] > 0.0:
             raise bad(name, "must be positive")
 
@@ -252,6 +267,11 @@ class IdentifierModel(KeepsViews):
         self._holdoff = s["reset_holdoff"]
         self._normalized = s["threshold_mode"] == 1
         self.noise = NoiseVariance(C, s["noise_time_constant"], s["innovation_floor"], s["noise_rise_time"])
+        self.gate = RegressorGate((C, NPAR), s["excitation_snr"], s["excitation_time"], s["noise_time_constant"],
+                                  np.array([c in GATED_CHANNELS for c in CHANNEL_NAMES]))
+        self._t_gate: float | None = None
+        self._weighting = s["qbar_weighting"]
+        self._qbar_ref: float | None = None
         self._residual = np.zeros(C)
         self._nu = np.zeros(C)
         self._t_first = self._t_last = None
@@ -332,27 +352,38 @@ class IdentifierModel(KeepsViews):
         args = (V, alpha, beta, p, q, r, pdot, qdot, rdot, Ax, Ay, Az, h, thrust, de_m, da_m, dr_m)
         if not math.isfinite(sum(args)):    # inf - inf and nan give nan
             return False
-        self.step(t, measurements_into(self._M, *args, self._reconstruction))
+        self.step(t, measurements_into(self._M, *args, self._reconstruction), 0.5 * air_density(h) * V * V)
         return True
 
-    def step(self, t: float, M: np.ndarray) -> None:
+    def step(self, t: float, M: np.ndarray, qbar: float | None = None) -> None:
         """One RLS, monitor and reset update at time t [s] with the padded regressors and
-        measured coefficients M (6, 7) of ``reconstruction.measurements``.
+        measured coefficients M (6, 7) of ``reconstruction.measurements`` (changed in place)
+        and the dynamic pressure qbar [Pa] (for ``qbar_weighting``; None: weight 1).
 
         Every result is written in place into the output vector (slices of it, no
         temporaries kept), in as few numpy calls as the logic allows.
         """
         estimates, innov, metric, threshold, acorr, monitors, metric_source = self._views
         rls = self.rls
+        if self.gate.on:    # regressors of unexcited axes low-passed (excitation.py); M changed in place
+            self.gate.apply(M, 0.0 if self._t_gate is None else t - self._t_gate, rls.W[:, :NPAR, NPAR])
+            self._t_gate = t
+        w = self._weight(qbar)
+        if w != 1.0:
+            M *= w
         if self._normalized:
             e = rls.update_augmented(M, self._residual)[0]
             innov[:] = e if self._a_priori else self._residual
+            if w != 1.0:
+                innov /= w
             self.monitors.update(self._normalize(t, e), monitors)
         else:
             if self._a_priori:
                 innov[:] = rls.update_augmented(M)[0]
             else:
                 rls.update_augmented(M, innov)
+            if w != 1.0:
+                innov /= w
             self.monitors.update(innov, monitors)
         rls.W.take(_EST_W_IDX, out=estimates, mode="clip")   # indices valid: no 'raise' buffering
         self.updates += 1
@@ -383,6 +414,14 @@ class IdentifierModel(KeepsViews):
             fire = exceed & self._armed
             if any(fire.tolist()):
                 self._reset(t, fire)
+
+    def _weight(self, qbar: float | None) -> float:
+        """The weight of a sample of dynamic pressure qbar: qbar over the first update's."""
+        if not self._weighting or qbar is None:
+            return 1.0
+        if self._qbar_ref is None:
+            self._qbar_ref = qbar
+        return qbar / self._qbar_ref
 
     def _normalize(self, t: float, e: np.ndarray) -> np.ndarray:
         """The a-priori innovations e normalized by their predicted standard deviation (with

@@ -28,7 +28,7 @@ import numpy as np
 
 from ..common.contract import CHANNELS, CONNECTIONS, IDENTIFIER_INPUTS
 from .model import REAL_OUTPUTS, IdentifierModel
-from .reconstruction import measurements
+from .reconstruction import air_density, measurements
 
 
 def read_results(path: str | Path, columns: list[str] | None = None) -> np.ndarray:
@@ -101,6 +101,7 @@ def identify(time: np.ndarray, inputs: Mapping[str, np.ndarray], **settings: Any
     valid = (V >= model.settings["V_min"]) & (V > 0.0) & np.all(np.isfinite(np.array(cols)), axis=0)
     safe = [np.where(valid, c, 1.0) for c in cols]
     M = measurements(*safe, model.constants)
+    qbar = (0.5 * air_density(safe[12]) * safe[0] * safe[0]).tolist()      # as step_signals
     reals = np.empty((n, len(REAL_OUTPUTS)))
     resets = np.empty((n, len(CHANNELS)), dtype=int)
     fault = np.empty(n, dtype=bool)
@@ -111,7 +112,7 @@ def identify(time: np.ndarray, inputs: Mapping[str, np.ndarray], **settings: Any
         fault[k] = model.fault_detected
         updates[k] = model.updates
         if valid[k]:
-            model.step(float(t[k]), M[k])
+            model.step(float(t[k]), M[k], qbar[k])
     out: dict[str, np.ndarray] = {"time": t}
     out.update({name: reals[:, i] for i, name in enumerate(REAL_OUTPUTS)})
     out.update({f"resets_{c}": resets[:, i] for i, c in enumerate(CHANNELS)})
