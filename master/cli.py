@@ -197,6 +197,8 @@ def make_parser() -> argparse.ArgumentParser:
 
     from .piloted.cli import add_parsers as add_piloted_parsers
     add_piloted_parsers(sub)
+    from .study.detection_cli import add_parser as add_detection_parser
+    add_detection_parser(sub)
     return parser
 
 

@@ -30,7 +30,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from ftfc_fmus.common.contract import CHANNELS
+from ftfc_fmus.common.contract import CHANNELS, CONNECTIONS, IDENTIFIER_INPUTS
 
 DEG = math.pi / 180.0
 G0 = 9.80665
@@ -132,21 +132,50 @@ class DetectionJob:
     controller: str
     fmu_dir: str
     identifier: dict[str, Any] = field(default_factory=dict)
+    store: str | None = None
 
     def execute(self) -> dict[str, Any]:
-        """Run the flight; return the record of :func:`flight_record`."""
+        """Run the flight; return the record of :func:`flight_record`. With ``store`` (a
+        folder) the identifier's inputs are also written there as ``<name>.npz`` (time and
+        one array per ``IDENTIFIER_INPUTS`` name), for :func:`reidentify_flight`."""
         from ..run import run_scenario
         from ..scenario import scenario_from_dict
 
         raw = flight_raw(self.spec)
         raw["parameters"].update({f"identifier.{k}": v for k, v in self.identifier.items()})
         sc = scenario_from_dict(raw, source=raw["name"])
-        record = [f"identifier.resets_{c}" for c in CHANNELS] + ["airframe.V"]
+        columns = identifier_input_columns()
+        record = sorted({f"identifier.resets_{c}" for c in CHANNELS} | {"airframe.V"} | set(columns.values()))
         run = run_scenario(sc, controller=self.controller, out=None, fmu_dir=self.fmu_dir, build=False,
                            plots=False, record=record)
         res = run.results
+        if self.store is not None:
+            Path(self.store).mkdir(parents=True, exist_ok=True)
+            np.savez_compressed(Path(self.store) / f"{self.name}.npz", time=np.asarray(res.time),
+                                **{n: np.asarray(res[c]) for n, c in columns.items()})
         rec = flight_record(self.spec, res.time, {c: res[f"identifier.resets_{c}"] for c in CHANNELS})
         return {"record": {**rec, "V_min": float(np.min(res["airframe.V"]))}}
+
+
+def identifier_input_columns() -> dict[str, str]:
+    """Results column (``instance.variable``) feeding each identifier input in the system."""
+    from ftfc_fmus.identifier.offline import input_columns
+
+    names = [f"{src}.{var}" for src, var, dst, _ in CONNECTIONS if dst == "identifier"]
+    return input_columns(names)
+
+
+def reidentify_flight(path: Path | str, record: dict[str, Any], **settings: Any) -> dict[str, Any]:
+    """The record of a stored flight (``<name>.npz``, :class:`DetectionJob` ``store``)
+    re-identified offline with identifier ``settings``: the same flight, other monitors.
+    (Offline the controller does not see the new resets; the flight is the one flown.)"""
+    from ftfc_fmus.identifier.offline import identify
+
+    data = np.load(path)
+    out = identify(data["time"], {n: data[n] for n in IDENTIFIER_INPUTS}, **settings)
+    spec = FlightSpec(record["seed"], record["duration"], record["case"], record["turbulence"])
+    rec = flight_record(spec, out["time"], {c: out[f"resets_{c}"] for c in CHANNELS})
+    return {**rec, "duration": record["duration"], "V_min": record.get("V_min")}
 
 
 def flight_record(spec: FlightSpec, time: np.ndarray, resets: dict[str, np.ndarray]) -> dict[str, Any]:
@@ -210,18 +239,20 @@ def study_specs(n_nominal: int, n_per_case: int, seed: int = 0, duration: float 
 
 def run_detection_study(out: Path | str, specs: list[FlightSpec], controller: str = "PI",
                         fmu_dir: Path | str = "build/fmus", workers: int = 1,
-                        identifier: dict[str, Any] | None = None) -> dict[str, Any]:
+                        identifier: dict[str, Any] | None = None, store: bool = False) -> dict[str, Any]:
     """Fly ``specs`` on ``workers`` local processes; write records.json and summary.json into
-    ``out``; return the summary (with the failed jobs' messages, if any)."""
+    ``out``; return the summary (with the failed jobs' messages, if any). ``store``: keep
+    each flight's identifier inputs in ``out/flights/<job name>.npz`` (records name them)."""
     from .executor import LocalExecutor, run_jobs
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     jobs = [DetectionJob(f"flight-{s.seed}-{s.case or 'nominal'}-{s.turbulence or 'still'}", s, controller,
-                         str(fmu_dir), dict(identifier or {})) for s in specs]
+                         str(fmu_dir), dict(identifier or {}), str(out / "flights") if store else None)
+            for s in specs]
     with LocalExecutor(workers) as ex:
         results = run_jobs(ex, jobs)
-    records = [r["record"] for r in results if r.get("ok")]
+    records = sorted(({**r["record"], "name": r["name"]} for r in results if r.get("ok")), key=lambda r: r["name"])
     errors = {r["name"]: r["error"] for r in results if not r.get("ok")}
     (out / "records.json").write_text(json.dumps(records, indent=1))
     summary = {**summarize(records), "errors": errors, "controller": controller,
