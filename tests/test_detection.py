@@ -236,6 +236,16 @@ def test_detection_cli_smoke_tables_and_tradeoff_from_the_stored_flights(tmp_pat
     assert summary["false_alarms"]["still"]["hours"] == pytest.approx(40.0 / 3600.0, rel=1e-2)
 
 
+@pytest.mark.parametrize("pair, message", [("P0=-1", "P0"), ("nope=1", "nope"), ("P0=x", "P0")])
+def test_detection_cli_bad_setting_is_a_one_line_error(pair, message):
+    from ftfc.errors import FtfcError
+    from ftfc.study.detection_cli import identifier_settings
+    with pytest.raises(FtfcError, match=message):
+        identifier_settings([pair])
+    assert identifier_settings(["P0=1e12", "monitor=2", "qbar_weighting=false"]) == {
+        "P0": 1e12, "monitor": 2, "qbar_weighting": False}
+
+
 @pytest.mark.parametrize("name, value", [("threshold_mode", 2), ("false_alarms_per_hour", 0.0),
                                          ("noise_time_constant", -1.0), ("noise_rise_time", 0.0),
                                          ("excitation_snr", -1.0), ("excitation_time", 0.0)])

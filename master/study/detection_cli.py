@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 from ftfc_fmus.common.contract import CHANNELS
 
+from ..errors import FtfcError
 from .detection import FAILURE_CASES, reidentify_flight, run_detection_study, study_specs, summarize
 
 TRADEOFF_RATES = (1e-3, 1e-2, 1e-1, 1.0, 10.0)
@@ -100,6 +101,28 @@ def write_results(out: Path, summary: dict[str, Any], records: list[dict[str, An
     return rows
 
 
+def identifier_settings(pairs: list[str]) -> dict[str, Any]:
+    """``NAME=VALUE`` identifier settings (``--set``), checked by the identifier's ``settings``."""
+    from ftfc_fmus.identifier.model import PARAMETERS, settings
+
+    out: dict[str, Any] = {}
+    for pair in pairs:
+        name, sep, text = pair.partition("=")
+        if not sep or name not in PARAMETERS:
+            raise FtfcError(f"--set {pair!r}: expected NAME=VALUE with NAME an identifier parameter")
+        kind = PARAMETERS[name][0]
+        try:
+            out[name] = (text.lower() in ("1", "true")) if kind == "Boolean" else (
+                int(text) if kind == "Integer" else float(text))
+        except ValueError:
+            raise FtfcError(f"--set {pair!r}: {text!r} is not a valid {kind}") from None
+    try:
+        settings(**out)
+    except ValueError as exc:
+        raise FtfcError(f"--set: {exc}") from None
+    return out
+
+
 def _cmd_detection(args) -> int:
     from ..build import build_all
 
@@ -108,9 +131,10 @@ def _cmd_detection(args) -> int:
     winds = (None, args.turbulence) if args.turbulence else (None,)
     specs = study_specs(n, args.per_case, args.seed, args.duration, tuple(FAILURE_CASES), winds)
     out = Path(args.out)
-    summary = run_detection_study(out, specs, args.controller, args.fmu_dir, args.workers, {}, store=True)
+    identifier = identifier_settings(args.set)
+    summary = run_detection_study(out, specs, args.controller, args.fmu_dir, args.workers, identifier, store=True)
     records = json.loads((out / "records.json").read_text())
-    write_results(out, summary, records, {})
+    write_results(out, summary, records, identifier)
     print(tables_markdown(summary), end="")
     print(f"errors: {summary['errors'] or 'none'}; results in {out}/index.html")
     return 0 if not summary["errors"] else 1
@@ -131,4 +155,6 @@ def add_parser(sub) -> None:
     p.add_argument("--turbulence", choices=("light",), help="also fly the nominal flights in this turbulence")
     p.add_argument("--controller", default="PI")
     p.add_argument("--fmu-dir", default=str(DEFAULT_OUT), dest="fmu_dir")
+    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                   help="identifier parameter for every flight (e.g. P0=1e12); repeatable")
     p.set_defaults(func=_cmd_detection)
