@@ -14,21 +14,21 @@ sentence on INDI into docs/coupling.md and prints the table.
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import time
 from multiprocessing import Pool
 from pathlib import Path
 from typing import Any
 
+from ftfc.cosim import COUPLINGS
+from ftfc_fmus.common.units import DEG
+
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIO = ROOT / "scenarios" / "validation.toml"
 CONTROLLERS = ("PI", "ANDI", "INDI")
-COUPLINGS = ("jacobi", "gauss-seidel")
 STEPS = (0.01, 0.005)
 RECORD = ["pilot.p_ref", "pilot.q_ref", "pilot.beta_ref", "airframe.p", "airframe.q", "airframe.beta",
           "airframe.phi", "airframe.theta", "airframe.h"]
-DEG = 180.0 / math.pi
 
 
 def one_run(job: tuple[str, str, float]) -> dict[str, Any]:
@@ -56,7 +56,7 @@ KEYS = [(f"rms_{a}_error_{w}", a) for a in ("p", "q", "beta") for w in ("before"
 
 
 def _cell(value: float | None) -> str:
-    return "-" if value is None else f"{value * DEG:.3f}"
+    return "-" if value is None else f"{value / DEG:.3f}"
 
 
 def table(results: list[dict[str, Any]]) -> str:
@@ -98,8 +98,8 @@ def indi_sentence(results: list[dict[str, Any]], steps: tuple[float, ...] = STEP
         return "INDI: not all INDI runs completed, so no reading (see the table)."
     change = (g1 - j1) / j1 * 100.0
     half = (j2 - j1) / j1 * 100.0
-    text = (f"For INDI the RMS roll-rate error after the failure goes from {j1 * DEG:.3f} deg/s (Jacobi, 0.01 s) "
-            f"to {g1 * DEG:.3f} deg/s with Gauss-Seidel coupling ({change:+.0f} %) and to {j2 * DEG:.3f} deg/s "
+    text = (f"For INDI the RMS roll-rate error after the failure goes from {j1 / DEG:.3f} deg/s (Jacobi, 0.01 s) "
+            f"to {g1 / DEG:.3f} deg/s with Gauss-Seidel coupling ({change:+.0f} %) and to {j2 / DEG:.3f} deg/s "
             f"with Jacobi at 0.005 s ({half:+.0f} %)")
     text += (". Gauss-Seidel keeps the 0.01 s step and only removes the delay on the forward path, so its "
              f"{abs(change):.0f} % is the price INDI pays for one communication step between the angular "

@@ -39,9 +39,9 @@ from ftfc.pilot.segments import GAINS
 from ftfc_fmus.airframe.model import AirframeModel
 from ftfc_fmus.airframe.trim import trim
 from ftfc_fmus.common.aircraft import citation
+from ftfc_fmus.common.units import DEG
 from scipy.optimize import lsq_linear
 
-DEG = math.pi / 180.0
 H = 0.01
 TAU_REF = 0.5
 OFFSET, SHARE = 0.28, 0.5

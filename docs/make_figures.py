@@ -10,13 +10,12 @@ shaded (right). Degrees at this edge only.
 from __future__ import annotations
 
 import argparse
-import math
 from pathlib import Path
 
 import numpy as np
+from ftfc_fmus.common.units import DEG
 
 ROOT = Path(__file__).resolve().parent.parent
-DEG = 180.0 / math.pi
 COLOURS = {"wings_level": "#ffffff", "3211": "#fde0c5", "doublet": "#fde0c5", "turn": "#d6e9f8",
            "hands_off": "#e4f2dc", "stick": "#eeeeee"}
 
@@ -59,8 +58,8 @@ def ground_track_figure(scenario: Path, controller: str, out: Path) -> Path:
 
     for seg, end in zip(segs, ends):
         bx.axvspan(seg.start, end, color=COLOURS[seg.kind], lw=0)
-    bx.plot(t, r["airframe.phi"] * DEG, label="bank phi [deg]", color="tab:blue")
-    bx.plot(t, np.unwrap(r["airframe.psi"]) * DEG / 10.0, label="heading psi [10 deg]", color="tab:green")
+    bx.plot(t, r["airframe.phi"] / DEG, label="bank phi [deg]", color="tab:blue")
+    bx.plot(t, np.unwrap(r["airframe.psi"]) / DEG / 10.0, label="heading psi [10 deg]", color="tab:green")
     bx.plot(t, r["airframe.h"] - 2000.0, label="altitude h - 2000 [m]", color="tab:purple")
     if sc.failure_time is not None and sc.failure.get("mode", 0) != 0:
         bx.axvline(sc.failure_time, color="tab:red", ls="--", lw=1, label="failure")

@@ -61,14 +61,20 @@ def parse_overrides(items: list[str]) -> dict[str, float | int | bool]:
         inst, dot, var = name.partition(".")
         if not eq or not dot or not inst or not var:
             raise FtfcError(f"--set {item!r}: expected instance.variable=value (e.g. controller.filter_wn=80)")
-        try:
-            value = tomllib.loads(f"v = {text.strip()}")["v"]
-        except tomllib.TOMLDecodeError:
-            value = None
-        if not isinstance(value, (int, float, bool)):
-            raise FtfcError(f"--set {item!r}: value {text.strip()!r} is not a number or true/false")
-        out[name] = value
+        out[name] = set_value(item, text)
     return out
+
+
+def set_value(item: str, text: str) -> float | int | bool:
+    """The VALUE of a ``--set`` option, read as in a scenario file (a TOML number or
+    true/false); ``item`` (the whole option) names it in the one-line error."""
+    try:
+        value = tomllib.loads(f"v = {text.strip()}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = None
+    if not isinstance(value, (int, float, bool)):
+        raise FtfcError(f"--set {item!r}: value {text.strip()!r} is not a number or true/false")
+    return value
 
 
 def _cmd_run(args: argparse.Namespace) -> int:

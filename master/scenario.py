@@ -253,21 +253,26 @@ def _failure(sc: Scenario, spec: Any, source: str) -> None:
     sc.failure = out
 
 
-def _wind_value(key: str, value: Any, where: str) -> Any:
-    """One ``[wind]`` value checked against the Wind FMU parameter ``key``'s type."""
-    kind = WIND_PARAMETERS[key].kind
-    if key in WIND_NAMED and isinstance(value, str):
-        return _named(value, WIND_NAMED[key], f"{where}.{key}", key.replace("_", " "))
+def parameter_value(kind: str, value: Any, where: str, names: dict[str, int] | None = None) -> Any:
+    """``value`` checked against an FMU parameter's type ``kind`` (Real: a finite number,
+    Integer: an integer or one of ``names``, Boolean: true or false); ``where`` names it."""
+    if names is not None and isinstance(value, str):
+        return _named(value, names, where, where.rpartition(".")[2].replace("_", " "))
     if kind == "Boolean":
         if not isinstance(value, bool):
-            raise FtfcError(f"{where}.{key} = {value!r}: expected true or false")
+            raise FtfcError(f"{where} = {value!r}: expected true or false")
         return value
     if kind == "Integer":
         if isinstance(value, bool) or not isinstance(value, int):
-            names = f" or one of {', '.join(WIND_NAMED[key])}" if key in WIND_NAMED else ""
-            raise FtfcError(f"{where}.{key} = {value!r}: expected an integer{names}")
+            choices = f" or one of {', '.join(names)}" if names else ""
+            raise FtfcError(f"{where} = {value!r}: expected an integer{choices}")
         return value
-    return _number(value, f"{where}.{key}")
+    return _number(value, where)
+
+
+def _wind_value(key: str, value: Any, where: str) -> Any:
+    """One ``[wind]`` value checked against the Wind FMU parameter ``key``'s type."""
+    return parameter_value(WIND_PARAMETERS[key].kind, value, f"{where}.{key}", WIND_NAMED.get(key))
 
 
 def _wind(sc: Scenario, spec: Any, source: str) -> None:

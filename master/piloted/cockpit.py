@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import math
 
+from ftfc_fmus.common.units import DEG
+
 from .snapshot import CHANNELS
 
 WIDTH, HEIGHT = 960, 600
@@ -23,7 +25,6 @@ WHITE = (240, 240, 240)
 YELLOW = (250, 210, 0)
 RED = (230, 40, 40)
 GREEN = (40, 200, 80)
-DEG = math.pi / 180.0
 BANK_TICKS = (0, 10, 20, 30, 45, 60)
 
 

@@ -12,12 +12,13 @@ controllers then filter p_ref, q_ref and beta_ref with their own first-order fil
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+
+from ftfc_fmus.common.units import DEG
 
 from ..pilot.segments import GAINS, PilotGains
 
-BETA_MAX = 5.0 * math.pi / 180.0
+BETA_MAX = 5.0 * DEG
 """[rad] sideslip command at full pedal (twist). The scripted pilot has no sideslip limit
 (it commands 0 or an excitation): this is the live pilot's own, at the size of the
 scripted sideslip excitations (2 deg) with room to spare."""

@@ -30,10 +30,9 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from ftfc_fmus.common.atmosphere import G0
 from ftfc_fmus.common.contract import CHANNELS, CONNECTIONS, IDENTIFIER_INPUTS
-
-DEG = math.pi / 180.0
-G0 = 9.80665
+from ftfc_fmus.common.units import DEG
 
 FAILURE_CASES: dict[str, dict[str, Any]] = {
     "hardover-aileron": {"mode": "hardover", "surface": "aileron", "offset": 0.28, "share": 0.5},

@@ -102,20 +102,19 @@ def write_results(out: Path, summary: dict[str, Any], records: list[dict[str, An
 
 
 def identifier_settings(pairs: list[str]) -> dict[str, Any]:
-    """``NAME=VALUE`` identifier settings (``--set``), checked by the identifier's ``settings``."""
+    """``NAME=VALUE`` identifier settings (``--set``), values read as ``ftfc run --set`` reads
+    them, typed by the identifier's parameter table and checked by its ``settings``."""
     from ftfc_fmus.identifier.model import PARAMETERS, settings
+
+    from ..cli import set_value
+    from ..scenario import parameter_value
 
     out: dict[str, Any] = {}
     for pair in pairs:
         name, sep, text = pair.partition("=")
         if not sep or name not in PARAMETERS:
             raise FtfcError(f"--set {pair!r}: expected NAME=VALUE with NAME an identifier parameter")
-        kind = PARAMETERS[name][0]
-        try:
-            out[name] = (text.lower() in ("1", "true")) if kind == "Boolean" else (
-                int(text) if kind == "Integer" else float(text))
-        except ValueError:
-            raise FtfcError(f"--set {pair!r}: {text!r} is not a valid {kind}") from None
+        out[name] = parameter_value(PARAMETERS[name].kind, set_value(pair, text), f"--set {name}")
     try:
         settings(**out)
     except ValueError as exc:
@@ -124,9 +123,9 @@ def identifier_settings(pairs: list[str]) -> dict[str, Any]:
 
 
 def _cmd_detection(args) -> int:
-    from ..build import build_all
+    from ..build import build_project
 
-    build_all(Path(args.fmu_dir), log=lambda m: None)
+    build_project(Path(args.fmu_dir), log=lambda m: None)
     n = args.flights if args.hours is None else max(1, math.ceil(args.hours * 3600.0 / args.duration))
     winds = (None, args.turbulence) if args.turbulence else (None,)
     specs = study_specs(n, args.per_case, args.seed, args.duration, tuple(FAILURE_CASES), winds)

@@ -8,13 +8,13 @@ re-identification of recorded flights with other identifier settings (the monito
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from ftfc_fmus.common.contract import ESTIMATES
+from ftfc_fmus.common.units import DEG
 
 from ..results import read_csv
 from .metrics import metric_signals
@@ -117,7 +117,7 @@ def controllable(metrics: dict[str, Any]) -> bool:
     peak_bank = metrics.get("peak_bank_after", metrics.get("peak_bank"))
     loss = metrics.get("altitude_loss")
     recovered = metrics.get("time_to_recover")
-    ok = (peak_bank is not None and peak_bank < math.radians(60.0)
+    ok = (peak_bank is not None and peak_bank < 60.0 * DEG
           and loss is not None and loss < 300.0 and recovered is not None and np.isfinite(recovered))
     return bool(ok)
 
