@@ -126,11 +126,7 @@ def run_scenario(scenario: Scenario | str | Path, *, controller: str | None = No
     out_dir = _output_folder(out)    # before the FMUs are loaded: nothing to free if it fails
     sim = cosimulation(system, step_size=h, coupling=coupling or sc.coupling, order=sc.order,
                        multirate=sc.multirate, parameters=params, pilot=Pilot(sc.pilot), record=signals)
-    summary: dict[str, Any] = {"scenario": sc.name, "source": sc.source, "description": sc.description,
-                               "controller": str(system.components["controller"].fmu)
-                               if "controller" in system.components else None,
-                               "parameters": params, "failure": sc.failure, "wind": sc.wind,
-                               "reference_tau": sc.reference_tau}
+    summary = run_summary(sc, system, params)
     try:
         with sim:
             try:
@@ -142,11 +138,11 @@ def run_scenario(scenario: Scenario | str | Path, *, controller: str | None = No
     except SimulationError as exc:
         if exc.results is not None:
             summary.update(exc.results.info)
-            _write(exc.results, summary, out_dir, sc, plots=False)
+            write_run(exc.results, summary, out_dir, sc.name, plots=False)
         raise
     summary.update(results.info)
     summary.update(run_metrics(results, sc))
-    _write(results, summary, out_dir, sc, plots)
+    write_run(results, summary, out_dir, sc.name, plots)
     return Run(sc, results, summary, out_dir)
 
 
@@ -180,13 +176,24 @@ def run_metrics(results: Results, scenario: Scenario) -> dict[str, Any]:
                                        failure_time=scenario.failure_time)}
 
 
-def _write(results: Results, summary: dict, out: Path | None, sc: Scenario, plots: bool) -> None:
+def run_summary(sc: Scenario, system: System, parameters: dict[str, Any]) -> dict[str, Any]:
+    """What summary.json says of a run before it flies: the scenario, the controller FMU, the
+    parameter values, the failure and wind, the metrics' reference model."""
+    controller = system.components.get("controller")
+    return {"scenario": sc.name, "source": sc.source, "description": sc.description,
+            "controller": str(controller.fmu) if controller is not None else None,
+            "parameters": parameters, "failure": sc.failure, "wind": sc.wind, "reference_tau": sc.reference_tau}
+
+
+def write_run(results: Results, summary: dict, out: Path | None, title: str, plots: bool) -> None:
+    """results.csv, summary.json and (with ``plots``) the PNG plots of a run into ``out``
+    (nothing without a folder); a file that cannot be written is a one-line error."""
     if out is None:
         return
     try:
         write_csv(results, out / "results.csv")
         write_summary(summary, out / "summary.json")
         if plots:
-            write_plots(results, out, title=sc.name)
+            write_plots(results, out, title=title)
     except OSError as exc:
         raise FtfcError(f"{exc.filename or out}: cannot be written ({exc.strerror})") from None

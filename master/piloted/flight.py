@@ -17,6 +17,7 @@ restart are written to ``OUT/restart-N/``, the last one to ``OUT/``.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import signal
 import threading
@@ -29,8 +30,7 @@ from typing import Any
 from ..build import DEFAULT_OUT, build_project
 from ..cosim import CoSimulation, Results, SimulationError
 from ..errors import FtfcError
-from ..results import write_csv, write_plots, write_summary
-from ..run import cosimulation, make_system, record_steps, run_metrics
+from ..run import cosimulation, make_system, record_steps, run_metrics, run_summary, write_run
 from ..scenario import Scenario, load_scenario
 from .devices import JoystickSource, KeyboardSource
 from .live_pilot import LivePilot
@@ -247,7 +247,6 @@ def _fly_leg(sc: Scenario, system, options: FlightOptions, source, snapshot: Sna
 def _write_leg(leg: Leg, sc: Scenario, system, options: FlightOptions, out: Path, extra: dict) -> dict:
     """results.csv, summary.json, plots and replay.toml of one leg."""
     out.mkdir(parents=True, exist_ok=True)
-    controller = str(system.components["controller"].fmu) if "controller" in system.components else None
     raw = dict(sc.raw)
     if sc.system != "default":
         raw["system"] = sc.system                  # resolved: the replay file lives elsewhere
@@ -258,22 +257,17 @@ def _write_leg(leg: Leg, sc: Scenario, system, options: FlightOptions, out: Path
         controller_name = str(Path(controller_name).resolve())
     replay = replay_dict(raw, leg.log, float(leg.results.time[0]), sc.step_size, controller_name, leg.failure_time)
     write_replay(out / "replay.toml", replay)
-    summary = {"scenario": sc.name, "source": sc.source, "description": sc.description, "controller": controller,
-               "piloted": {"input": options.input, "end": leg.end,
-                           "failure_armed": "switch and scheduled time" if _scheduled(sc, options) else "switch",
-                           "switch_time": leg.switch_time,
-                           "failure_time": leg.failure_time, "monitor_events": leg.monitor_events,
-                           "replay": str(out / "replay.toml"), **extra},
-               "pacing": leg.pacing, "failure": sc.failure, "reference_tau": sc.reference_tau,
-               "fmu_messages": leg.messages}
+    summary = run_summary(sc, system, _parameters(sc, options))
+    summary.update({"piloted": {"input": options.input, "end": leg.end,
+                                "failure_armed": "switch and scheduled time" if _scheduled(sc, options) else "switch",
+                                "switch_time": leg.switch_time,
+                                "failure_time": leg.failure_time, "monitor_events": leg.monitor_events,
+                                "replay": str(out / "replay.toml"), **extra},
+                    "pacing": leg.pacing, "fmu_messages": leg.messages})
     summary.update(leg.results.info)
     summary["real_time_factor"] = leg.pacing["real_time_factor"]   # of the paced flight
-    replayed = Scenario(**{**sc.__dict__, "failure_time": leg.failure_time})
-    summary.update(run_metrics(leg.results, replayed))
-    write_csv(leg.results, out / "results.csv")
-    write_summary(summary, out / "summary.json")
-    if options.plots and len(leg.results.time) > 1:
-        write_plots(leg.results, out, title=f"{sc.name} (hand-flown)")
+    summary.update(run_metrics(leg.results, dataclasses.replace(sc, failure_time=leg.failure_time)))
+    write_run(leg.results, summary, out, f"{sc.name} (hand-flown)", options.plots and len(leg.results.time) > 1)
     return summary
 
 
