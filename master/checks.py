@@ -67,12 +67,14 @@ def check_module_clashes(fmus: dict[str, Path]) -> None:
             owner.setdefault(module, (instance, digest))
 
 
-def check_role(instance: str, path: Path) -> None:
-    """An FMU used for a role has every output the role requires (one-line error otherwise)."""
+def check_role(instance: str, path: Path, md=None) -> None:
+    """An FMU used for a role has every output the role requires (one-line error otherwise);
+    ``md``: its model description if it has been read already."""
     role = instance if instance in REQUIRED_OUTPUTS else None
     if role is None:
         return
-    md = read_model_description(str(path), validate=False)
+    if md is None:
+        md = read_model_description(str(path), validate=False)
     outputs = {v.name for v in md.modelVariables if v.causality == "output"}
     missing = [name for name in REQUIRED_OUTPUTS[role] if name not in outputs]
     if missing:
@@ -99,7 +101,7 @@ def check_roles(components: dict[str, Path], connections: list[tuple[str, str, s
     for name, md in descriptions.items():
         if md is None or name not in ROLES:
             continue
-        check_role(name, components[name])
+        check_role(name, components[name], md)
         allowed = set(ROLES[name][0])
         for v in md.modelVariables:
             if v.causality == "input" and v.name not in allowed and (name, v.name) not in fed:

@@ -78,12 +78,13 @@ class Recorder:
         values, ivalues = self._store.values, self._store.ivalues
         real, discrete, data, times = self._real, self._discrete, self.data, self.times
         n_real = len(real)
+        has_discrete = len(discrete) > 0
         take = values.take
 
         def write(t: float) -> None:
             row = self.row
             take(real, out=data[row, :n_real])
-            if len(discrete):
+            if has_discrete:
                 data[row, n_real:] = ivalues[discrete]
             times[row] = t
             self.row = row + 1

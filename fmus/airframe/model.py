@@ -78,8 +78,10 @@ class Switches:
     gravity: bool = True
 
 
-# The one function over 60 lines in fmus/ (the project's named exception): the aerodynamic
-# model and the equations of motion written out as closure kernels (see the module docstring).
+# Longer than 60 lines on purpose (the project's one named exception): the kernels it returns
+# are closures over the ~40 constants bound here, and the RK4 hot path calls them four times per
+# step. Built in separate functions, each kernel would need those constants passed in or bound
+# again, which either costs a look-up per use or states the data binding twice (module docstring).
 def build_kernels(ac: Aircraft, m: float, switches: Switches) -> tuple[Callable[..., tuple[float, ...]], ...]:
     """The evaluation functions, with every constant bound as a closure variable:
 
