@@ -27,8 +27,10 @@ def _normalized_innovations(flight, **settings) -> tuple[np.ndarray, np.ndarray]
 
 def test_normalized_innovation_of_a_correct_model_is_unit_white():
     # P0 = 1e6: with 1e4 the prior (weight 1e-4 towards 0) biases the weakly excited rate
-    # derivatives, a model error the covariance does not describe (docs/identifier.md)
-    t, nu = _normalized_innovations(data.nominal(noisy=True), P0=1e6, **NORMALIZED)
+    # derivatives, a model error the covariance does not describe (docs/identifier.md).
+    # The symmetric (unbiased) noise-variance estimate: rise time = time constant.
+    t, nu = _normalized_innovations(data.nominal(noisy=True), P0=1e6, noise_rise_time=120.0,
+                                    **NORMALIZED)
     settled = nu[t >= 30.0]
     for i, c in enumerate(CHANNELS):
         if c not in LINEAR:
@@ -38,6 +40,35 @@ def test_normalized_innovation_of_a_correct_model_is_unit_white():
         for lag in (1, 2, 5):
             rho = np.mean(x[lag:] * x[:-lag]) / np.var(x)
             assert abs(rho) < 0.1, (c, lag, rho)      # white: sd of rho is 1/sqrt(2200) = 0.02
+
+
+def test_default_noise_estimate_is_an_upper_envelope_so_the_target_rate_is_a_bound():
+    """The default rises faster than it falls (noise_rise_time 5 s, time constant 120 s): on
+    a correct model the normalized innovation's variance is below 1, so the unit-white
+    quantiles are exceeded less often than the target rate."""
+    t, nu = _normalized_innovations(data.nominal(noisy=True), P0=1e6, **NORMALIZED)
+    settled = nu[t >= 30.0]
+    for i, c in enumerate(CHANNELS):
+        if c in LINEAR:
+            assert 0.3 < np.var(settled[:, i]) < 0.9, (c, np.var(settled[:, i]))
+
+
+def test_random_walk_grows_the_covariance_only_up_to_P0_and_keeps_it_positive():
+    from ftfc_fmus.identifier.rls import BatchRLS
+
+    rng = np.random.default_rng(3)
+    mask = np.array([[True, True, True], [True, True, False]])
+    rls = BatchRLS(100.0, np.zeros((2, 3)), np.ones(2), mask)
+    for _ in range(200):
+        rls.update(rng.normal(size=(2, 3)) * mask, rng.normal(size=2))
+    before = rls.P.diagonal(0, 1, 2).copy()
+    rls.diffuse(0.5)
+    grown = rls.P.diagonal(0, 1, 2)
+    assert np.allclose(grown[mask], before[mask] + 0.5) and np.all(grown[~mask] == 0.0)
+    for _ in range(1000):                         # no excitation: P stops at P0
+        rls.diffuse(0.5)
+    assert rls.P.diagonal(0, 1, 2).max() <= 100.0 and rls.P.diagonal(0, 1, 2)[mask].min() > 99.0
+    assert np.linalg.eigvalsh(rls.P).min() >= -1e-9
 
 
 def test_thresholds_are_the_quantiles_of_a_unit_white_sequence():

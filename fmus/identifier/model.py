@@ -45,6 +45,16 @@ truth is not linear in their regressors (wind-axis lift and drag), their residua
 manoeuvre-correlated model error, and withholding the unexcited alpha information moved that
 error into the arming time (Z reset at 30.01 s on tests/data/new_user.toml with the gate)."""
 
+DEFAULT_PROCESS_NOISE = 0.0
+"""Random-walk growth of P per second (P units), off by default: 30 /s cuts the study's false
+alarms from 22.6 to 3.1 per hour (with the 5 s rise time) but leaves Cl_da 8 % off on the
+open-loop identification flight (plain RLS: within 5 %); docs/identifier.md, "Random-walk
+parameters"."""
+
+DEFAULT_NOISE_RISE_TIME = 5.0
+"""Time constant [s] of the noise-variance estimate when a sample is above it: the monitors
+then compare an innovation with the recent noise level (docs/identifier.md)."""
+
 THRESHOLD_MODES = {0: "calibrated", 1: "false-alarm rate"}
 """Values of the ``threshold_mode`` parameter."""
 
@@ -59,6 +69,9 @@ def _parameters() -> dict[str, tuple[str, Any, str | None, str]]:
                     "innovation monitor that triggers covariance resets: 0 none, 1 autocorrelation "
                     "(eq. 1.9), 2 moving average of the squared innovation (eq. 1.10), 3 variance (eq. 1.11)"),
         "P0": ("Real", 1.0e4, "1", "initial and reset covariance P0 (P = P0 I)"),
+        "process_noise": ("Real", DEFAULT_PROCESS_NOISE, "1/s",
+                          "random-walk growth of each parameter's covariance per second, in P's units "
+                          "(P += process_noise dt I while below P0; 0: none, plain RLS)"),
         "threshold_mode": ("Integer", DEFAULT_THRESHOLD_MODE, None,
                            "0: thresholds calibrated on the calibration window's peak (raw innovation); "
                            "1: monitors on the innovation normalized by its predicted standard deviation, "
@@ -69,7 +82,7 @@ def _parameters() -> dict[str, tuple[str, Any, str | None, str]]:
         "noise_time_constant": ("Real", 120.0, "s",
                                 "threshold_mode 1: time constant of the on-line measurement-noise "
                                 "variance estimate"),
-        "noise_rise_time": ("Real", 120.0, "s",
+        "noise_rise_time": ("Real", DEFAULT_NOISE_RISE_TIME, "s",
                             "threshold_mode 1: time constant of the noise variance estimate when a sample "
                             "is above it (samples clipped at 9 sigma^2 once armed)"),
         "excitation_snr": ("Real", 3.0, "1", "excitation gate (Y, L, M, N): a regressor informs the update only "
@@ -211,6 +224,8 @@ def settings(**values: Any) -> dict[str, Any]:
             raise bad(f"lambda_{c}", "a forgetting factor must lie in (0, 1]")
     if not out["P0"] > 0.0:
         raise bad("P0", "must be positive")
+    if out["process_noise"] < 0.0:
+        raise bad("process_noise", "must be >= 0 (0: no random walk)")
     if out["n_av"] < 1:
         raise bad("n_av", "must be >= 1 (the seed suggests 25-100 samples)")
     if out["window"] < 2:
@@ -270,6 +285,8 @@ class IdentifierModel(KeepsViews):
         self.gate = RegressorGate((C, NPAR), s["excitation_snr"], s["excitation_time"], s["noise_time_constant"],
                                   np.array([c in GATED_CHANNELS for c in CHANNEL_NAMES]))
         self._t_gate: float | None = None
+        self._process_noise = s["process_noise"]
+        self._t_diffused: float | None = None
         self._weighting = s["qbar_weighting"]
         self._qbar_ref: float | None = None
         self._residual = np.zeros(C)
@@ -368,6 +385,8 @@ class IdentifierModel(KeepsViews):
         if self.gate.on:    # regressors of unexcited axes low-passed (excitation.py); M changed in place
             self.gate.apply(M, 0.0 if self._t_gate is None else t - self._t_gate, rls.W[:, :NPAR, NPAR])
             self._t_gate = t
+        if self._process_noise:
+            self._diffuse(t)
         w = self._weight(qbar)
         if w != 1.0:
             M *= w
@@ -414,6 +433,12 @@ class IdentifierModel(KeepsViews):
             fire = exceed & self._armed
             if any(fire.tolist()):
                 self._reset(t, fire)
+
+    def _diffuse(self, t: float) -> None:
+        """The parameters' random walk over the time since the last update (``process_noise``)."""
+        if self._t_diffused is not None and t > self._t_diffused:
+            self.rls.diffuse(self._process_noise * (t - self._t_diffused))
+        self._t_diffused = t
 
     def _weight(self, qbar: float | None) -> float:
         """The weight of a sample of dynamic pressure qbar: qbar over the first update's."""

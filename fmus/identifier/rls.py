@@ -30,6 +30,14 @@ Numerics, for long runs (checked over 1e6 updates in the tests):
   arrays instead of being broadcast. The gathered row factor is 0 on the constant last row,
   which ``W -= g g'`` thus leaves exactly as it is ([0 ... 0, -1]).
 
+Random-walk parameters (optional, :meth:`BatchRLS.diffuse`): the Kalman-filter form of
+tracking. Between updates each used parameter's variance grows by q dt (P units, i.e. per
+sigma^2): P <- P + q dt I, only on the diagonal entries still below P0 (adding a
+non-negative diagonal keeps P positive semi-definite; the bound keeps an unexcited
+parameter's P from growing without limit, as the bounded forgetting does). With it the
+predicted innovation variance sigma^2 (1 + a'P a) keeps a floor that grows with the
+excitation a: it says "the linear model's coefficients drift with the flight condition".
+
 Zero-padded regressor entries (channels with fewer than n parameters) have zero prior
 covariance: their estimate, covariance row and column stay exactly zero.
 """
@@ -161,6 +169,14 @@ class BatchRLS(KeepsViews):
             s /= lam
         self.s_over_lambda = s          # 1 + a'P a / lambda: var(e_prior) / sigma^2
         return e_prior, np.divide(e_prior, s, out=residual)
+
+    def diffuse(self, q_dt: float) -> None:
+        """Random-walk step: P += q_dt I on each used parameter whose variance is below P0
+        (module docstring); q_dt is the growth of the variance [P units] over this step."""
+        diag = self.W.diagonal(0, 1, 2)[:, :self.n]          # a read-only view
+        grow = self.mask & (diag + q_dt <= self.P0)
+        idx = np.arange(self.n)
+        self.W[:, idx, idx] += np.where(grow, q_dt, 0.0)
 
     def reset(self, channels: np.ndarray) -> None:
         """Reset the covariance of the selected channels (bool (C,)) to P0; estimates kept."""
