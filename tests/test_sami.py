@@ -2,9 +2,10 @@
 closed-loop checks on the harness (Jacobi coupling, 13 rad/s servo, seed 000 hardover) and
 one validation flight through the master.
 
-Checks of the SAMI issue that the law does not meet are marked ``xfail(strict=True)`` with
-the number measured (they fail loudly as XPASS once they are met); the thresholds are the
-issue's, not loosened.
+The thresholds are the issue's. The two that the seed's tracking-error laws did not meet
+(0.5 x PI's error after the hardover, bank excursion at most INDI's) are met with the
+default composite adaptation (prediction error on the measured angular acceleration, an
+extension of the seed; ``prediction = False`` is the seed's law, tested too).
 """
 
 from __future__ import annotations
@@ -37,7 +38,7 @@ class Recorder:
     def step(self, s, t: float, h: float):
         out = self.law.step(s, t, h)
         a = self.law.adaptation
-        self.rows.append([*a.D, *a.E, *(c for row in a.C for c in row)])
+        self.rows.append([*a.D, *a.E, *(c for row in a.C for c in row), *self.law.eps])
         return out
 
     def history(self) -> np.ndarray:
@@ -126,7 +127,7 @@ def fly_known_plant(D: tuple[float, float, float], E: tuple[float, float, float]
     (the sideslip loop makes the yaw-rate command). Returns the law after T seconds."""
     h = 0.01
     cfg = AdaptationConfig(dead_zone=0.0, dead_zone_r=0.0, servo_regressor=False, hedge_saturation=False,
-                           wn_e=5.0, u_ref=0.03)
+                           wn_e=5.0, u_ref=0.03, prediction=False)
     law = SAMILaw(adaptation=cfg, config=CommonConfig(turn_coordination=False))
     s = ControllerInputs(alpha=0.05)
     a, b = accel_terms(AC.aero, AC, s.V, s.alpha, 0.0, 0.0, 0.0, 0.0, s.h)
@@ -147,8 +148,10 @@ def fly_known_plant(D: tuple[float, float, float], E: tuple[float, float, float]
 
 
 def test_d_and_e_converge_on_a_plant_with_known_failure():
-    """Persistent excitation, D* = (0.6, 0.9, 0.8), E* = (0.05, -0.01, 0.02) rad: after 200 s
-    D within 4 % and E within 0.002 rad of the truth (from errors of 0.4 and 0.05 rad)."""
+    """The seed's tracking-error laws alone (no prediction error: this plant has no servo
+    and no delay for the measurement model to match). Persistent excitation, D* = (0.6, 0.9,
+    0.8), E* = (0.05, -0.01, 0.02) rad: after 200 s D within 4 % and E within 0.002 rad of the
+    truth (from errors of 0.4 and 0.05 rad)."""
     D, E = (0.6, 0.9, 0.8), (0.05, -0.01, 0.02)
     a = fly_known_plant(D, E, 200.0).adaptation
     for j in range(3):
@@ -163,7 +166,7 @@ def test_trimmed_start_has_no_transient_and_no_adaptation():
     for cfg in (AdaptationConfig(), AdaptationConfig(dead_zone=0.0, dead_zone_r=0.0)):
         rec = Recorder(SAMILaw(adaptation=cfg))
         f = H.fly(rec, H.Setup(lambda t, x, y: (0.0, 0.0, 0.0), 20.0))
-        hist = rec.history()
+        hist = rec.history()[:, 0:15]
         assert np.max(np.abs(hist - hist[0])) < 1e-6
         assert f.peak("p", 0.0, 20.0) < 1e-3 * DEG
         assert np.max(np.abs(f["de_cmd"] - f["de_cmd"][0])) < 1e-4 * DEG
@@ -173,7 +176,8 @@ def test_trimmed_start_has_no_transient_and_no_adaptation():
 def hardover():
     """The harness validation flight with the seed 000 hardover for SAMI, SAMI without
     adaptation, PI, ANDI and INDI."""
-    flights = {"SAMI": fly_sami(), "off": fly_sami(AdaptationConfig(adapt=False))}
+    flights = {"SAMI": fly_sami(), "off": fly_sami(AdaptationConfig(adapt=False)),
+               "seed": fly_sami(AdaptationConfig(prediction=False))}
     for name, law in (("PI", PILaw()), ("ANDI", ANDILaw()), ("INDI", INDILaw())):
         flights[name] = (H.fly(law, validation_setup()), None)
     return flights
@@ -207,14 +211,59 @@ def test_hardover_beats_its_own_baseline(hardover):
     assert after_rms(hardover["SAMI"][0]) <= 0.7 * after_rms(hardover["off"][0])
 
 
-@pytest.mark.xfail(strict=True, reason="not met: harness 2.31 deg/s = 0.56 x PI's 4.12 (target 0.5 x)")
 def test_hardover_half_of_pi(hardover):
+    """The issue's threshold, met with the prediction error (composite adaptation)."""
     assert after_rms(hardover["SAMI"][0]) <= 0.5 * after_rms(hardover["PI"][0])
 
 
-@pytest.mark.xfail(strict=True, reason="not met: harness bank excursion 11.7 deg against INDI's 8.4 deg")
 def test_hardover_bank_excursion_at_most_indi(hardover):
     assert bank_excursion(hardover["SAMI"][0]) <= bank_excursion(hardover["INDI"][0])
+
+
+def test_seed_law_without_prediction_still_available(hardover):
+    """prediction = false is the seed's tracking-error adaptation alone: still at most 0.7 x
+    the baseline (measured 2.31 deg/s, not 0.5 x PI: the reason for the prediction error)."""
+    seed = hardover["seed"][0]
+    assert after_rms(seed) <= 0.7 * after_rms(hardover["off"][0])
+    assert after_rms(hardover["SAMI"][0]) < after_rms(seed)
+
+
+def test_prediction_error_is_zero_in_nominal_flight_and_identifies_the_hardover(hardover):
+    """The measurement model (rate difference, mid-step model, servo model with the Jacobi
+    delay) matches the harness: |eps| < 1e-3 rad/s2 before the failure (truth model = data
+    file). After it, the adapted D u + E of the aileron equals the truth 0.5 u + 0.28 rad at
+    the flown position within the dead zone's reach, dead_zone_prediction / |b_pa| (eps
+    inside the dead zone does not adapt: 0.022 rad at trim), from 1 s after the failure on."""
+    f, hist = hardover["SAMI"]
+    eps = hist[:, 15:18]
+    i_fail = int(round(H.FAILURE_TIME / H.H))
+    assert np.max(np.abs(eps[:i_fail])) < 1e-3
+    i1 = i_fail + int(round(1.0 / H.H))
+    da = f["da"][i1:len(hist)]
+    applied_est = hist[i1:, 0] * da + hist[i1:, 3]
+    _, b = accel_terms(AC.aero, AC, AC.trim_airspeed, 0.0, 0.0, 0.0, 0.0, 0.0, AC.trim_altitude)
+    reach = AdaptationConfig().dead_zone_prediction / abs(b[0][0])
+    assert np.max(np.abs(applied_est - (0.5 * da + 0.28))) < reach
+
+
+def test_rate_noise_does_not_make_the_parameters_drift():
+    """300 s hands-off with white noise of 0.001 rad/s on p, q, r (the detection study's
+    noise_rate; on the rate difference that is 0.14 rad/s2, 28 x its pdot noise of 0.005):
+    D within 5 % of 1, E within 5 % of the aileron's travel (the dead zone on eps)."""
+    rng = np.random.default_rng(16)
+    rec = Recorder(SAMILaw())
+
+    class Noisy:
+        def step(self, s, t, h):
+            n = rng.standard_normal(3) * 0.001
+            s.p, s.q, s.r = s.p + n[0], s.q + n[1], s.r + n[2]
+            return rec.step(s, t, h)
+
+    f = H.fly(Noisy(), H.Setup(lambda t, x, y: (0.0, 0.0, 0.0), 300.0))
+    hist = rec.history()
+    assert np.all(np.isfinite(f["p"]))
+    assert np.max(np.abs(hist[:, 0:3] - 1.0)) < 0.05
+    assert np.max(np.abs(hist[:, 3:6])) < 0.05 * AC.limits["da"][1]
 
 
 @pytest.mark.parametrize("offset, share", [(0.0, 0.5), (2.5 * DEG, 0.5)], ids=["LoE 0.5", "half-lock +5 deg"])

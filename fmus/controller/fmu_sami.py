@@ -3,7 +3,8 @@
 Reads the pilot commands and the airframe's states only: no identifier estimates, no
 ``reset`` input. Parameters come from the law's configuration dataclasses (``SAMIGains``
 with the prefix ``sami_``, ``AdaptationConfig`` unprefixed); outputs are the adapted
-D, E (per surface), C_a (3x3, rows and columns p, q, r) and the composite errors y.
+D, E (per surface), C_a (3x3, rows and columns p, q, r), the composite errors y and the
+prediction errors eps of the composite adaptation.
 """
 
 from __future__ import annotations
@@ -41,6 +42,9 @@ class ControllerSAMI(ControllerSlave):
                       f"adapted gain matrix C_a, element {name[3:]} (true A = C_a A_est)")
         for axis in AXES:
             self.real(f"y_{axis}", 0.0, "output", "rad/s", f"composite error y = x + lambda s, axis {axis}")
+        for axis in AXES:
+            self.real(f"eps_{axis}", 0.0, "output", "rad/s2",
+                      f"prediction error of the angular acceleration (composite adaptation), axis {axis}")
         self.boolean("sami_frozen", False, "output", "adaptation frozen this step (a surface command beyond a limit)")
 
     def make_law(self, config: CommonConfig) -> SAMILaw:
@@ -55,4 +59,5 @@ class ControllerSAMI(ControllerSlave):
         for name, value in zip(CA_NAMES, (c for row in a.C for c in row)):
             setattr(self, name, value)
         self.y_p, self.y_q, self.y_r = law.y
+        self.eps_p, self.eps_q, self.eps_r = law.eps
         self.sami_frozen = a.frozen

@@ -70,6 +70,7 @@ from ..common.parameters import param
 from .andi import ANDI_DEFAULT_GAINS
 from .common import CommonConfig, RateLaw, check_gain
 from .rotational import RateLoopGains, accel_terms, virtual_control
+from .sami_prediction import AccelerationMeasurement
 
 AXES = ("p", "q", "r")
 """Rows of A_est, B_est, C_a and y: roll, pitch, yaw."""
@@ -145,12 +146,22 @@ class AdaptationConfig:
                              text="dead zone of the roll and pitch composite errors: y_p, y_q enter the update "
                              "laws shrunk toward 0 by this much")
     dead_zone_r: float = param(0.26, unit="rad/s", text="dead zone of the yaw composite error y_r")
+    prediction: bool = param(True, text="composite adaptation: add the gradient of the angular-acceleration "
+                             "prediction error to the update laws (an extension of seed 004; false: the seed's "
+                             "tracking-error laws only)")
+    prediction_rate: float = param(60.0, unit="1/s", text="kappa: decay rate of the errors D~ u + E~ from the "
+                                   "prediction error alone (applied as min(kappa, 1/h): deadbeat at most)")
+    prediction_filter: float = param(0.0, unit="rad/s", text="bandwidth of the first-order low-pass on the "
+                                     "measured acceleration and its regressors (0: none)")
+    dead_zone_prediction: float = param(0.5, unit="rad/s2", text="dead zone of the prediction error: each axis "
+                                        "enters the update laws shrunk toward 0 by this much")
 
     def check(self) -> None:
         """Raise ValueError naming the first invalid field and its value."""
         for name in ("wn_e", "u_ref", "d_min", "q_p", "q_q", "q_r"):
             check_gain(name, getattr(self, name), sign=1)
-        for name in ("gamma_ca", "ca_bound", "dead_zone", "dead_zone_r"):
+        for name in ("gamma_ca", "ca_bound", "dead_zone", "dead_zone_r", "prediction_rate", "prediction_filter",
+                     "dead_zone_prediction"):
             value = getattr(self, name)
             check_gain(name, value)
             if value < 0.0:
@@ -171,6 +182,11 @@ def solve3(m: list[list[float]], v: list[float]) -> list[float]:
     return [(x0 * co0 + x1 * (c * h - b * i) + x2 * (b * f - c * e)) / det,
             (x0 * co1 + x1 * (a * i - c * g) + x2 * (c * d - a * f)) / det,
             (x0 * co2 + x1 * (b * g - a * h) + x2 * (a * e - b * d)) / det]
+
+
+def _shrink(values: list[float], zones: tuple[float, ...]) -> list[float]:
+    """Each value moved toward 0 by its dead zone (0 inside it)."""
+    return [v - dz if v > dz else v + dz if v < -dz else 0.0 for v, dz in zip(values, zones)]
 
 
 class Adaptation:
@@ -194,33 +210,66 @@ class Adaptation:
         self.E = [0.0, 0.0, 0.0]
         self.frozen = False
 
-    def update(self, y: list[float], a: list[float], b: list[list[float]], u: list[float],
-               h: float) -> None:
+    def update(self, y: list[float], a: list[float], b: list[list[float]], u: list[float], h: float,
+               prediction: tuple[list[float], list[float], list[list[float]], list[float]] | None = None) -> None:
         """One explicit-Euler step h [s] of eq. 39-41 with the projections; ``u`` is the
-        (limited) command [da, de, dr] in force over the step, a and b the model terms."""
+        (limited) command [da, de, dr] in force over the step, a and b the model terms.
+        ``prediction`` (composite adaptation): (eps [rad/s2], A_est, B_est, u_flown [rad]) of
+        the step that ended now (``sami_prediction``), or None. ``frozen`` stops the
+        tracking-error part only (eps is an equation error: saturation does not bias it)."""
         cfg = self.config
-        if self.frozen:
-            return
-        y = [v - dz if v > dz else v + dz if v < -dz else 0.0
-             for v, dz in zip(y, (cfg.dead_zone, cfg.dead_zone, cfg.dead_zone_r))]
-        if y[0] == 0.0 and y[1] == 0.0 and y[2] == 0.0:
-            return
-        Py = [self.P[i] * y[i] for i in range(3)]
-        BtPy = [sum(b[i][j] * Py[i] for i in range(3)) for j in range(3)]
+        terms = []
+        if not self.frozen:
+            yz = _shrink(y, (cfg.dead_zone, cfg.dead_zone, cfg.dead_zone_r))
+            if yz[0] != 0.0 or yz[1] != 0.0 or yz[2] != 0.0:
+                terms.append(([self.P[i] * yz[i] for i in range(3)], a, b, u))
+        if prediction is not None:
+            eps, a_m, b_m, u_m = prediction
+            ez = _shrink(eps, (cfg.dead_zone_prediction,) * 3)
+            if ez[0] != 0.0 or ez[1] != 0.0 or ez[2] != 0.0:
+                k = min(cfg.prediction_rate, 1.0 / h) / (1.0 + sum(v * v for v in u_m) / cfg.u_ref ** 2)
+                g = self.gamma_e
+                m = [[sum(b_m[i][j] * g[j] * b_m[k][j] for j in range(3)) for k in range(3)] for i in range(3)]
+                r_eps = solve3(m, ez)                               # R eps, R = (B Gamma_E B')^-1
+                if all(abs(v) < math.inf for v in r_eps):
+                    terms.append(([k * v for v in r_eps], a_m, b_m, u_m))
+        if terms:
+            self._step(terms, h)
+
+    def _step(self, terms: list, h: float) -> None:
+        """Euler step of the laws on the weighted errors ``terms`` [(w, A, B, u)], each adding
+        Cdot = Gamma_C w A', Ddot_jj = Gamma_D,j (B'w)_j u_j, Edot = Gamma_E B'w; projections."""
+        cfg = self.config
+        grad_c = [[0.0] * 3 for _ in range(3)]
+        grad_d = [0.0, 0.0, 0.0]
+        grad_e = [0.0, 0.0, 0.0]
+        for w, a, b, u in terms:
+            for j in range(3):
+                btw = b[0][j] * w[0] + b[1][j] * w[1] + b[2][j] * w[2]
+                grad_d[j] += btw * u[j]
+                grad_e[j] += btw
+            for i in range(3):
+                for k in range(3):
+                    grad_c[i][k] += w[i] * a[k]
         bound = cfg.ca_bound
         gc = cfg.gamma_ca * h
         for i in range(3):
             row = self.C[i]
             for k in range(3):
                 one = 1.0 if i == k else 0.0
-                c = row[k] + gc * Py[i] * a[k]
+                c = row[k] + gc * grad_c[i][k]
                 row[k] = one - bound if c < one - bound else one + bound if c > one + bound else c
         for j in range(3):
-            d = self.D[j] + h * self.gamma_d[j] * BtPy[j] * u[j]
+            d = self.D[j] + h * self.gamma_d[j] * grad_d[j]
             self.D[j] = cfg.d_min if d < cfg.d_min else cfg.d_max if d > cfg.d_max else d
             lo, hi = self.e_limits[j]
-            e = self.E[j] + h * self.gamma_e[j] * BtPy[j]
+            e = self.E[j] + h * self.gamma_e[j] * grad_e[j]
             self.E[j] = lo if e < lo else hi if e > hi else e
+
+    def predict(self, a: list[float], b: list[list[float]], u: list[float]) -> list[float]:
+        """Predicted angular acceleration C_a A + B (D u + E) [rad/s2] for positions u [rad]."""
+        applied = [self.D[j] * u[j] + self.E[j] for j in range(3)]
+        return [sum(self.C[i][k] * a[k] + b[i][k] * applied[k] for k in range(3)) for i in range(3)]
 
     def command(self, psi: list[float], a: list[float], b: list[list[float]]) -> list[float]:
         """u = pinv(B D) (psi - C_a A - B E) = D^-1 (B^-1 (psi - C_a A) - E)  (eq. 20-21),
@@ -258,10 +307,13 @@ class SAMILaw(RateLaw):
         self._w_r_prev: tuple[float, float, float] | None = None
         self.kh = (self.gains.kh_p, self.gains.kh_q, self.gains.kh_r)
         self._cmd = (0.0, 0.0, 0.0)
+        self.measurement = AccelerationMeasurement(ac.bandwidth, self.adapt_config.prediction_filter)
+        self.eps = [0.0, 0.0, 0.0]
 
     def start(self, s) -> None:
         super().start(s)
         self._cmd = (self.de, self.da, self.dr)
+        self.measurement.start([s.p, s.q, s.r], [self.da, self.de, self.dr])
         self._unlimited = [self.da, self.de, self.dr]
         self.u_servo = [self.da, self.de, self.dr]
 
@@ -293,6 +345,27 @@ class SAMILaw(RateLaw):
             self.y_known[i] = f * self.y_known[i] + (1.0 - f) / self.kh[i] * drive
         self._w_r_prev = w_r
 
+    def _adapt(self, s, a: list[float], b: list[list[float]], y: list[float], h: float) -> None:
+        """One step of the update laws: the tracking part on y less its known forcing, the
+        prediction part (``prediction``) on eps of the step that ended now."""
+        cfg = self.adapt_config
+        adaptation = self.adaptation
+        u = [self.da, self.de, self.dr]
+        self._known_forcing(b, u, h)
+        y = [y[i] - self.y_known[i] for i in range(3)]
+        adaptation.frozen = cfg.freeze_on_saturation and self._saturated()
+        prediction = None
+        if cfg.prediction:
+            wdot, a_m, b_m, flown = self.measurement.step([s.p, s.q, s.r], a, b, u, h)
+            predicted = adaptation.predict(a_m, b_m, flown)
+            self.eps = [wdot[i] - predicted[i] for i in range(3)]
+            prediction = (self.eps, a_m, b_m, flown)
+        if cfg.servo_regressor:
+            g = 1.0 - math.exp(-self.aircraft.bandwidth * h)
+            us = self.u_servo
+            u = self.u_servo = [us[j] + g * (u[j] - us[j]) for j in range(3)]
+        adaptation.update(y, a, b, u, h, prediction)
+
     def _surfaces(self, s, t: float, h: float, e_p: float, e_q: float,
                   e_r: float) -> tuple[float, float, float]:
         a, b = accel_terms(self.model, self.aircraft, s.V, s.alpha, s.beta, s.p, s.q, s.r, s.h)
@@ -300,17 +373,8 @@ class SAMILaw(RateLaw):
         # y = x + lambda s with x = -e, s = -i (eq. 27)
         y = self.y = [-(e_p + lam[0] * self.i_p), -(e_q + lam[1] * self.i_q), -(e_r + lam[2] * self.i_r)]
         adaptation = self.adaptation
-        cfg = self.adapt_config
-        if cfg.adapt:
-            u = [self.da, self.de, self.dr]
-            self._known_forcing(b, u, h)
-            y = [y[i] - self.y_known[i] for i in range(3)]
-            adaptation.frozen = cfg.freeze_on_saturation and self._saturated()
-            if cfg.servo_regressor:
-                g = 1.0 - math.exp(-self.aircraft.bandwidth * h)
-                us = self.u_servo
-                u = self.u_servo = [us[j] + g * (u[j] - us[j]) for j in range(3)]
-            adaptation.update(y, a, b, u, h)
+        if self.adapt_config.adapt:
+            self._adapt(s, a, b, y, h)
         psi = virtual_control(self._ndi, e_p, e_q, e_r, self.i_p, self.i_q, self.i_r,
                               self.pdot_c, self.qdot_c)
         u = adaptation.command(list(psi), a, b)
