@@ -54,6 +54,22 @@ shrunk toward 0); D's regressor through the data file's servo lag; explicit Eule
 integration over the communication step. ``adapt = False`` is plain model inversion (the
 non-adaptive baseline). docs/controllers.md has the tuning and the results.
 
+Composite adaptation (``prediction``, default on; an extension of the seed, Slotine & Li):
+the prediction error of the angular acceleration over the step that ended now,
+
+    eps = wdot_meas - (C_a A_m + B_m (D u_f + E)) = -(C~ A_m + B_m D~ u_f + B_m E~)
+
+(``sami_prediction``: rate difference, mid-step model terms, u_f the positions the servo
+model says the airframe flew), adds w = kappa R eps / m^2 to the laws, R = (B_m Gamma_E
+B_m')^-1, m^2 = 1 + |u_f|^2 / u_ref^2:
+
+    Cdot_a += Gamma_C w A_m',  Ddot_jj += Gamma_D,j (B_m' w)_j u_f,j,  Edot += Gamma_E B_m' w,
+
+so with the same V, Vdot = -y'Q y - 2 kappa eps'R eps / m^2 <= 0, and alone the prediction
+term moves E by (kappa / m^2) B_m^-1 eps (Gauss-Newton: each surface takes its own share of
+eps; the errors D~_j u_j + E~_j decay at up to kappa). Dead zone ``dead_zone_prediction`` on
+eps (rate-difference noise); kappa is applied as min(kappa, 1/h).
+
 Adaptation gains are normalized per surface at the data file's trim condition: the E loop
 (y_i and E~_j) is a second-order system with natural frequency sqrt(Gamma_E,j sum_i P_i
 b_ij^2); ``wn_e`` sets it, Gamma_E,j = wn_e^2 / sum_i P_i b_ij^2. Gamma_D,j = Gamma_E,j /
