@@ -159,6 +159,27 @@ def test_d_and_e_converge_on_a_plant_with_known_failure():
         assert abs(a.E[j] - E[j]) < 0.002, f"E[{j}] = {a.E[j]:.4f}, truth {E[j]}"
 
 
+def test_prediction_term_alone_is_a_decoupled_gauss_newton_step():
+    """Prediction error only (y = 0), surfaces at 0 (m = 1), A = 0: with R = (B Gamma_E B')^-1
+    every offset error decays by exactly (1 - h kappa) per step, the rudder too, although B
+    couples aileron and rudder (derivation in docs/controllers.md); D does not move (u = 0)."""
+    from ftfc_fmus.controller.sami import Adaptation
+
+    cfg = AdaptationConfig(dead_zone_prediction=0.0, prediction_rate=40.0)
+    _, b = accel_terms(AC.aero, AC, AC.trim_airspeed, 0.05, 0.0, 0.0, 0.0, 0.0, AC.trim_altitude)
+    law = SAMILaw(adaptation=cfg)
+    adaptation = Adaptation(cfg, law.kh, b, AC.limits)
+    truth = [0.1, -0.02, 0.05]
+    zero, h, n = [0.0, 0.0, 0.0], 0.01, 20
+    for _ in range(n):
+        eps = [sum(b[i][j] * (truth[j] - adaptation.E[j]) for j in range(3)) for i in range(3)]
+        adaptation.update(zero, zero, b, zero, h, (eps, zero, b, zero))
+    factor = (1.0 - h * cfg.prediction_rate) ** n
+    for j in range(3):
+        assert adaptation.E[j] - truth[j] == pytest.approx(-truth[j] * factor, rel=1e-9)
+    assert adaptation.D == [1.0, 1.0, 1.0]
+
+
 # ---------------------------------------------------------------- closed loop (harness)
 def test_trimmed_start_has_no_transient_and_no_adaptation():
     """20 s hands-off from trim, with and without the dead zone: D, E, C_a move < 1e-6 and
