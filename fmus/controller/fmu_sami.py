@@ -25,8 +25,9 @@ class ControllerSAMI(ControllerSlave):
     """SAMI rate control (seed 004): model inversion with adapted C_a, D, E; no fault detection."""
 
     description = ("Structured adaptive model inversion (seed 004): u = pinv(B D)(psi - C_a A - B E) on the "
-                   "data file's rotational model, C_a, D, E adapted from the composite error; no identifier, "
-                   "no fault detection, no reset")
+                   "data file's rotational model, C_a, D, E adapted from the composite error and (composite "
+                   "adaptation, default) the angular-acceleration prediction error; no identifier, no fault "
+                   "detection, no reset")
     INPUTS = ("alpha", "h")
     RESET_INPUT = False
 
