@@ -1,8 +1,8 @@
 """ControllerANSC (seed 001): the weight update's sign, closed-loop checks on the delayed-coupling
 harness, the FMU, and one validation flight through the master (docs/controllers.md, "ANSC").
 
-Checks of the ANSC issue that the law does not meet are strict expected failures whose reason
-gives the measured number (they turn into errors the day they pass).
+The issue's hardover threshold (0.5x PI) is met with the composite learning (an extension of
+the seed, default on); the unmet E_Cstd ratio is documented, not tested (a common-frame floor).
 """
 
 from __future__ import annotations
@@ -19,8 +19,9 @@ from ftfc_fmus.airframe.trim import trim
 from ftfc_fmus.common.aircraft import citation
 from ftfc_fmus.common.contract import CONTROLLER_INPUTS
 from ftfc_fmus.controller.andi import ANDILaw
-from ftfc_fmus.controller.ansc import ANSCGains, ANSCLaw, NetworkConfig, rbf_features, sat, weight_update
+from ftfc_fmus.controller.ansc import ANSCGains, ANSCLaw, NetworkConfig, dead_zone, rbf_features, sat, weight_update
 from ftfc_fmus.controller.common import ControllerInputs
+from ftfc_fmus.controller.inversion_error import InversionError
 from ftfc_fmus.controller.pi import PILaw
 from ftfc_fmus.controller.rotational import accel_terms
 
@@ -33,17 +34,19 @@ def _di() -> ANSCLaw:
 
 
 # ---------------------------------------------------------------- the weight update's sign
-def _scalar_axis(d: float, gamma: float, eta: float, seconds: float = 20.0) -> tuple[float, float]:
+def _scalar_axis(d: float, gamma: float, eta: float, seconds: float = 20.0,
+                 k_eps: float = 0.0) -> tuple[float, float]:
     """s_dot = nu + d with nu = -K s - h sat(s/eps) - w' zeta (roll defaults, fixed network
-    inputs), Euler at 0.01 s from rest: (final w' zeta, final s)."""
+    inputs), Euler at 0.01 s from rest: (final w' zeta, final s). ``k_eps`` > 0 adds the
+    composite term with the inversion error measured exactly (Delta_m = d, eps = d - w' zeta)."""
     g, n = ANSCGains(), NetworkConfig()
     zeta = rbf_features((0.3, -0.2, 0.1), n.width, n.bias)
     w = [0.0] * len(zeta)
     s = 0.0
-    for _ in range(int(seconds / 0.01)):
+    for _ in range(int(round(seconds / 0.01))):
         out = sum(wi * zi for wi, zi in zip(w, zeta))
         nu = -g.K_p * s - g.h_p * sat(s / g.eps_p) - out
-        weight_update(w, zeta, s, gamma, eta, 0.01)
+        weight_update(w, zeta, s, gamma, eta, 0.01, k_eps, d - out)
         s += 0.01 * (nu + d)
         if not abs(s) < 1e6:
             break
@@ -58,6 +61,58 @@ def test_network_output_converges_to_a_constant_disturbance(eta):
     out, s = _scalar_axis(d, ANSCGains().gamma_p, eta)
     assert out == pytest.approx(d, rel=1e-4)
     assert abs(s) < 1e-5
+
+
+def test_composite_term_learns_the_disturbance_within_a_few_steps():
+    """The composite term (prediction error eps = Delta_m - w' zeta) makes w' zeta converge to
+    d within 0.1 s; the seed's update (s only) is still far from it then."""
+    g = ANSCGains()
+    d = 3.0
+    fast, _ = _scalar_axis(d, g.gamma_p, g.eta_p, seconds=0.1, k_eps=g.k_eps_p)
+    slow, _ = _scalar_axis(d, g.gamma_p, g.eta_p, seconds=0.1)
+    assert fast == pytest.approx(d, rel=0.02)
+    assert slow < 0.5 * d
+    out, s = _scalar_axis(d, g.gamma_p, g.eta_p, k_eps=g.k_eps_p)
+    assert out == pytest.approx(d, rel=1e-4) and abs(s) < 1e-5
+
+
+def test_dead_zone():
+    assert dead_zone(0.3, 0.5) == 0.0 and dead_zone(-0.5, 0.5) == 0.0
+    assert dead_zone(2.0, 0.5) == 1.5 and dead_zone(-2.0, 0.5) == -1.5
+
+
+def _open_loop_inversion_errors(offset: float) -> np.ndarray:
+    """Delta_m of ``InversionError`` on the truth airframe flown open loop for 2 s on varying
+    deflections, while the measured aileron position is ``offset`` below the applied one."""
+    model = AirframeModel()
+    tr = trim(model, 2000.0, 90.0)
+    ac = citation()
+    x = tr.state()
+    est = InversionError()
+    out = []
+    for k in range(200):
+        t = k * 0.01
+        de, da, dr = tr.de + 0.02 * math.sin(3 * t), 0.03 * math.sin(2 * t), 0.02 * math.cos(t)
+        y = model.outputs(x, de, da + offset, dr, tr.thrust)
+        a, b = accel_terms(ac.aero, ac, y["V"], y["alpha"], y["beta"], x[3], x[4], x[5], -x[11])
+        delta = est.update((x[3], x[4], x[5]), (da, de, dr), a, b, 0.01)
+        if delta is not None:
+            out.append(delta)
+        x = model.step(x, de, da + offset, dr, tr.thrust, 0.01)
+    return np.array(out)
+
+
+def test_measured_inversion_error_against_the_truth_airframe():
+    """The model is the truth: Delta_m is 0 to the trapezoid's error; an aileron offset the
+    measured position misses shows up as b(x) offset (the failure's moment) in roll and yaw."""
+    assert np.max(np.abs(_open_loop_inversion_errors(0.0))) < 1e-4
+    ac = citation()
+    tr = trim(AirframeModel(), 2000.0, 90.0)
+    _, b = accel_terms(ac.aero, ac, 90.0, tr.alpha, 0.0, 0.0, 0.0, 0.0, 2000.0)
+    delta = _open_loop_inversion_errors(0.02)
+    assert np.mean(delta[:, 0]) == pytest.approx(b[0][0] * 0.02, rel=0.02)
+    assert np.mean(delta[:, 2]) == pytest.approx(b[2][0] * 0.02, rel=0.05)
+    assert np.max(np.abs(delta[:, 1])) < 1e-4
 
 
 def test_printed_sign_of_eq_18_does_not_converge():
@@ -88,6 +143,39 @@ def test_trimmed_start_and_weights_constant_hands_off():
     assert max(abs(w) for ws in law.weights for w in ws) < 1e-6
 
 
+class _RateNoise:
+    """A law whose p, q, r inputs carry white noise (seeded): ANSC's acceleration is the rate
+    difference, so rate noise sigma is acceleration noise sqrt(2) sigma / h on Delta_m."""
+
+    def __init__(self, law: ANSCLaw, sigma: float, seed: int = 1) -> None:
+        self.law, self.sigma, self.rng = law, sigma, np.random.default_rng(seed)
+
+    def step(self, s, t: float, h: float) -> tuple[float, float, float]:
+        for name in ("p", "q", "r"):
+            setattr(s, name, getattr(s, name) + self.sigma * self.rng.standard_normal())
+        return self.law.step(s, t, h)
+
+
+def _noisy_weight_norms(gains: ANSCGains) -> list[float]:
+    law = ANSCLaw(gains)
+    H.fly(_RateNoise(law, 0.001), H.Setup(_hold, 60.0))
+    return [law.weight_norm(i) for i in range(3)]
+
+
+def test_rate_noise_does_not_make_the_composite_weights_drift():
+    """Hands-off for 60 s with the detection study's rate noise (0.001 rad/s, i.e. 0.14 rad/s2
+    on the measured acceleration, 28x its 0.005 rad/s2 pdot noise): every weight norm stays
+    under 0.01 rad/s2 (the hardover needs about 12) and within 2x of the seed's update, which
+    itself creeps under rate noise (docs/controllers.md). Measured on seeds 1-3: 1.0-1.6x the
+    seed's (the dead zone's rare 3.5 sigma excursions); without the dead zone (eps_dead 0) the
+    roll weights reach 0.75 rad/s2, 140x."""
+    composite = _noisy_weight_norms(ANSCGains())
+    seed = _noisy_weight_norms(ANSCGains(composite=False))
+    for c, s in zip(composite, seed):
+        assert c <= 2.0 * s
+    assert max(composite) < 0.01
+
+
 def test_constant_aileron_offset_is_learned_by_the_roll_network():
     """A constant aileron offset (full effectiveness) is a constant inversion error b_pa da0 in
     roll: the roll network's output cancels it."""
@@ -115,7 +203,8 @@ def _cross(f: H.Flight, t0: float, t1: float) -> float:
 
 @pytest.fixture(scope="module")
 def hardover() -> dict[str, H.Flight]:
-    return {"ANSC": _validation(ANSCLaw()), "DI": _validation(_di()), "PI": _validation(PILaw())}
+    return {"ANSC": _validation(ANSCLaw()), "DI": _validation(_di()), "PI": _validation(PILaw()),
+            "seed": _validation(ANSCLaw(ANSCGains(composite=False)))}
 
 
 def test_hardover_beats_the_di_baseline(hardover):
@@ -135,12 +224,12 @@ def test_hardover_beats_pi(hardover):
     assert ansc < pi
 
 
-@pytest.mark.xfail(strict=True, reason="ANSC 3.19 deg/s against PI 4.12 deg/s (0.77x) on the harness; "
-                   "the NDI on the pre-failure model halves its loop gain after the hardover and the network "
-                   "learns the moment through an integrator-like bias unit (docs/controllers.md)")
 def test_hardover_half_of_pi(hardover):
-    ansc, pi = (hardover[k].rms("e_p", TF, TF + 60) for k in ("ANSC", "PI"))
+    """The issue's threshold: RMS p error after the hardover at most 0.5x PI's (composite
+    learning on, the default); the seed's update alone (composite off) does not reach it."""
+    ansc, pi, seed = (hardover[k].rms("e_p", TF, TF + 60) for k in ("ANSC", "PI", "seed"))
     assert ansc <= 0.5 * pi
+    assert seed > 0.5 * pi
 
 
 def test_nominal_roll_tracking_within_andi_plus_20_percent():
@@ -199,7 +288,9 @@ def test_fmu_interface_has_no_reset(fmu_dir):
     assert ins <= set(CONTROLLER_INPUTS) and "reset" not in ins
     assert {"p_ref", "q_ref", "beta_ref", "p", "q", "r", "alpha", "h", "de_trim"} <= ins
     assert {f"{k}_{a}" for k in ("s", "nu_nn", "nu_s", "w_norm") for a in "pqr"} <= outs
-    assert {"gamma_p", "eta_q", "eps_r", "compensation", "width", "bias"} <= params
+    assert {f"pred_err_{a}" for a in "pqr"} <= outs and {"de_m", "da_m", "dr_m"} <= ins
+    assert {"gamma_p", "eta_q", "eps_r", "compensation", "width", "bias", "composite", "k_eps_p",
+            "eps_dead"} <= params
 
 
 def _scripted_inputs(t: float) -> dict[str, float]:
@@ -256,7 +347,8 @@ def test_fmu_matches_model_law(fmu_dir):
         slave.close()
 
 
-@pytest.mark.parametrize("parameter,value", [("gamma_p", -1.0), ("eps_q", 0.0), ("width", 0.0)])
+@pytest.mark.parametrize("parameter,value", [("gamma_p", -1.0), ("eps_q", 0.0), ("width", 0.0),
+                                             ("k_eps_r", -0.1), ("eps_dead", float("nan"))])
 def test_bad_parameter_is_rejected(parameter, value):
     if parameter == "width":
         with pytest.raises(ValueError, match=parameter):

@@ -34,6 +34,20 @@ network output w' zeta converges to d (nu_nn = -d) and s to 0, with or without t
 e-modification (its leakage vanishes with s); with the printed sign the loop diverges
 (both tested).
 
+Composite learning (``composite``, default on: an EXTENSION of seed 001, derived in
+docs/controllers.md). The inversion error is also measured: Delta_m over the last step from
+the rate difference and the measured positions (``inversion_error.InversionError``), and
+the network's prediction error eps = Delta_m - w' zeta (= Delta_m + nu_nn) drives the
+weights too:
+
+    w_dot = gamma (zeta (s + k_eps dz(eps)) - eta |s| w),   dz: dead zone eps_dead
+
+Adding k_eps w~' zeta eps to L_dot gives -k_eps (w~' zeta)^2 + k_eps (w~' zeta) delta_m: the
+network learns the failure's moment from the acceleration within a few steps, without a
+larger tracking-error learning rate (which rings the delayed loop at trim). The dead zone
+keeps the rate-difference noise and the small errors of ordinary flight out of it (there
+the seed's s-term learns, and keeps what it learns). ``composite`` False: the seed's law.
+
 Network (seed 001 Table 2 is garbled; its neuron counts 8 / 6 / 8 fit this layout): per
 axis a few inputs x, each divided by a scale (``NetworkConfig``) so that the flight's
 ordinary range is about +-1, and Gaussian units exp(-|x - c|^2 / (2 sigma^2)) with centres
@@ -60,6 +74,7 @@ from ..common.aircraft import Aircraft
 from ..common.parameters import param
 from ..common.units import DEG
 from .common import CommonConfig, RateLaw, check_gain
+from .inversion_error import InversionError
 from .rotational import accel_terms
 
 AXES = ("p", "q", "r")
@@ -88,13 +103,20 @@ class ANSCGains:
     eta_q: float = param(0.05, "s", "pitch: e-modification factor")
     eta_r: float = param(0.05, "s", "yaw: e-modification factor")
     compensation: bool = param(True, None, "ANSC on: sliding term and network (false: the DI baseline)")
+    composite: bool = param(True, None, "composite learning: the weights also learn the measured inversion "
+                                         "error (an extension of seed 001; false: the seed's update)")
+    k_eps_p: float = param(1.5, "s", "roll: weight of the prediction error in the composite update")
+    k_eps_q: float = param(3.0, "s", "pitch: weight of the prediction error in the composite update")
+    k_eps_r: float = param(4.0, "s", "yaw: weight of the prediction error in the composite update")
+    eps_dead: float = param(0.5, "rad/s2", "dead zone of the prediction error in the composite update "
+                                           "(|eps| below it is not learned from)")
 
     def check(self) -> None:
         """Raise ValueError naming the first invalid gain (K, eps > 0; h, gamma, eta >= 0)."""
         for axis in AXES:
             check_gain(f"K_{axis}", getattr(self, f"K_{axis}"), sign=1)
             check_gain(f"eps_{axis}", getattr(self, f"eps_{axis}"), sign=1)
-            for name in (f"h_{axis}", f"gamma_{axis}", f"eta_{axis}"):
+            for name in (f"h_{axis}", f"gamma_{axis}", f"eta_{axis}", f"k_eps_{axis}", "eps_dead"):
                 value = getattr(self, name)
                 check_gain(name, value)
                 if value < 0.0:
@@ -141,13 +163,20 @@ def rbf_features(x: tuple[float, ...], width: float, bias: float = 1.0) -> list[
 
 
 def weight_update(w: list[float], zeta: list[float], s: float, gamma: float, eta: float,
-                  h: float) -> None:
-    """One Euler step of w_dot = gamma (zeta s - eta |s| w) (eq. 18-19, sign derived in the
-    module text), in place; s [rad/s], h [s]."""
+                  h: float, k_eps: float = 0.0, eps: float = 0.0) -> None:
+    """One Euler step of w_dot = gamma (zeta (s + k_eps eps) - eta |s| w) (eq. 18-19, sign
+    derived in the module text; the eps term is the composite extension), in place;
+    s [rad/s], eps [rad/s2], k_eps [s], h [s]."""
     g = gamma * h
     leak = eta * abs(s)
+    drive = s + k_eps * eps
     for i, z in enumerate(zeta):
-        w[i] += g * (z * s - leak * w[i])
+        w[i] += g * (z * drive - leak * w[i])
+
+
+def dead_zone(x: float, width: float) -> float:
+    """x with |x| <= width removed: sign(x) max(|x| - width, 0)."""
+    return x - width if x > width else x + width if x < -width else 0.0
 
 
 def sat(x: float) -> float:
@@ -176,12 +205,15 @@ class ANSCLaw(RateLaw):
         self.model = dict(self.aircraft.aero)
         g = self.gains
         self._axis_gains = [(getattr(g, f"K_{a}"), getattr(g, f"h_{a}"), getattr(g, f"eps_{a}"),
-                             getattr(g, f"gamma_{a}"), getattr(g, f"eta_{a}")) for a in AXES]
+                             getattr(g, f"gamma_{a}"), getattr(g, f"eta_{a}"), getattr(g, f"k_eps_{a}"))
+                            for a in AXES]
         self.weights = [[0.0] * (2 + 2 * len(x)) for x in NETWORK_INPUTS]
         self.s = [0.0, 0.0, 0.0]
         self.nu_nn = [0.0, 0.0, 0.0]
         self.nu_s = [0.0, 0.0, 0.0]
         self.nu = [0.0, 0.0, 0.0]
+        self.prediction_error = [0.0, 0.0, 0.0]
+        self.inversion_error = InversionError()
 
     def weight_norm(self, axis: int) -> float:
         """Euclidean norm of one axis's weights [rad/s2]."""
@@ -203,7 +235,7 @@ class ANSCLaw(RateLaw):
         on = self.gains.compensation
         zetas = self.features(s) if on else None
         nu = [0.0, 0.0, 0.0]
-        for i, (K, hh, eps, _, _) in enumerate(self._axis_gains):
+        for i, (K, hh, eps, _, _, _) in enumerate(self._axis_gains):
             si = sv[i]
             nu_s = nu_nn = 0.0
             if on:
@@ -212,36 +244,48 @@ class ANSCLaw(RateLaw):
             self.nu_s[i], self.nu_nn[i] = nu_s, nu_nn
             nu[i] = ff[i] - K * si + nu_s + nu_nn
         self.s, self.nu = sv, nu
-        de, da, dr, b = self.invert(s, nu)
+        a, b = accel_terms(self.model, self.aircraft, s.V, s.alpha, s.beta, s.p, s.q, s.r, s.h)
+        de, da, dr = self.invert(a, b, nu)
         if on:
-            self._learn(zetas, sv, (da, de, dr), b, h)
+            self._learn(zetas, sv, self._prediction_errors(s, a, b, h), (da, de, dr), b, h)
         return de, da, dr
 
-    def invert(self, s, nu: list[float]) -> tuple[float, float, float, list[list[float]]]:
-        """u = b(x)^-1 (nu - a(x)) on the data file's model: (de, da, dr) [rad], unlimited,
-        and b(x) [rad/s2 per rad; rows p, q, r; columns da, de, dr]."""
-        a, b = accel_terms(self.model, self.aircraft, s.V, s.alpha, s.beta, s.p, s.q, s.r, s.h)
+    @staticmethod
+    def invert(a: list[float], b: list[list[float]], nu: list[float]) -> tuple[float, float, float]:
+        """u = b(x)^-1 (nu - a(x)): (de, da, dr) [rad], unlimited, from a(x) [rad/s2] and
+        b(x) [rad/s2 per rad; rows p, q, r; columns da, de, dr] (``accel_terms``)."""
         dp, dq, dr_ = nu[0] - a[0], nu[1] - a[1], nu[2] - a[2]
         # b has zeros at [0][1], [2][1], [1][0], [1][2] (the elevator acts on pitch only)
         det = b[0][0] * b[2][2] - b[0][2] * b[2][0]
         da = (dp * b[2][2] - b[0][2] * dr_) / det
         dr = (b[0][0] * dr_ - b[2][0] * dp) / det
-        return dq / b[1][1], da, dr, b
+        return dq / b[1][1], da, dr
 
-    def _learn(self, zetas, sv, u: tuple[float, float, float], b, h: float) -> None:
+    def _prediction_errors(self, s, a: list[float], b: list[list[float]], h: float) -> list[float]:
+        """eps = Delta_measured - w' zeta per axis [rad/s2] (composite learning; zeros when it
+        is off or before the first complete step). nu_nn = -w' zeta, so eps = Delta + nu_nn."""
+        if not self.gains.composite:
+            return [0.0, 0.0, 0.0]
+        delta = self.inversion_error.update((s.p, s.q, s.r), (s.da_m, s.de_m, s.dr_m), a, b, h)
+        if delta is None:
+            return [0.0, 0.0, 0.0]
+        self.prediction_error = [d + n for d, n in zip(delta, self.nu_nn)]
+        return self.prediction_error
+
+    def _learn(self, zetas, sv, eps: list[float], u: tuple[float, float, float], b, h: float) -> None:
         """Weight update per axis, frozen while the axis's surface is beyond a limit and
         the update would push it further (u order da, de, dr; axis i drives surface i)."""
         limits = (self.da_lim, self.de_lim, self.dr_lim)
-        for i, (_, _, _, gamma, eta) in enumerate(self._axis_gains):
+        for i, (_, _, _, gamma, eta, k_eps) in enumerate(self._axis_gains):
             w, zeta, si = self.weights[i], zetas[i], sv[i]
             lo, hi = limits[i]
             excess = u[i] - hi if u[i] > hi else u[i] - lo if u[i] < lo else 0.0
             if excess != 0.0:
-                # d nu_nn = -gamma h |zeta|^2 s (leading term) moves the surface by d nu / b_ii
-                d_surface = -gamma * _sign(si) / b[i][i]
+                # d nu_nn = -gamma h |zeta|^2 (s + k_eps eps) moves the surface by d nu / b_ii
+                d_surface = -gamma * _sign(si + k_eps * dead_zone(eps[i], self.gains.eps_dead)) / b[i][i]
                 if d_surface * excess > 0.0:
                     continue
-            weight_update(w, zeta, si, gamma, eta, h)
+            weight_update(w, zeta, si, gamma, eta, h, k_eps, dead_zone(eps[i], self.gains.eps_dead))
 
 
 def _sign(x: float) -> float:

@@ -15,7 +15,7 @@ class ControllerANSC(ControllerSlave):
     description = ("NDI rate controller on the data file's model with adaptive neural sliding-mode "
                    "compensation (seed 001): feedforward, linear, boundary-layer sliding and RBF network "
                    "terms, e-modification; no fault detection")
-    INPUTS = ("alpha", "h")
+    INPUTS = ("alpha", "h", "de_m", "da_m", "dr_m")
     RESET_INPUT = False
 
     def law_parameters(self) -> dict[str, Param]:
@@ -27,6 +27,8 @@ class ControllerANSC(ControllerSlave):
             self.real(f"nu_nn_{axis}", 0.0, "output", "rad/s2", f"network term of the {axis} pseudo-control")
             self.real(f"nu_s_{axis}", 0.0, "output", "rad/s2", f"sliding term of the {axis} pseudo-control")
             self.real(f"w_norm_{axis}", 0.0, "output", "rad/s2", f"norm of the {axis} network's weights")
+            self.real(f"pred_err_{axis}", 0.0, "output", "rad/s2",
+                      f"prediction error of the {axis} network (composite learning; 0 when off)")
 
     def make_law(self, config: CommonConfig) -> ANSCLaw:
         return ANSCLaw(config_from(ANSCGains, self.__dict__), config_from(NetworkConfig, self.__dict__), config)
@@ -37,3 +39,4 @@ class ControllerANSC(ControllerSlave):
             setattr(self, f"nu_nn_{axis}", law.nu_nn[i])
             setattr(self, f"nu_s_{axis}", law.nu_s[i])
             setattr(self, f"w_norm_{axis}", law.weight_norm(i))
+            setattr(self, f"pred_err_{axis}", law.prediction_error[i])
