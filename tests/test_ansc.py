@@ -18,7 +18,7 @@ from ftfc_fmus.airframe.model import AirframeModel
 from ftfc_fmus.airframe.trim import trim
 from ftfc_fmus.common.aircraft import citation
 from ftfc_fmus.common.contract import CONTROLLER_INPUTS
-from ftfc_fmus.controller.andi import ANDILaw
+from ftfc_fmus.controller.andi import ANDILaw, EngageConfig
 from ftfc_fmus.controller.ansc import ANSCGains, ANSCLaw, NetworkConfig, dead_zone, rbf_features, sat, weight_update
 from ftfc_fmus.controller.common import ControllerInputs
 from ftfc_fmus.controller.inversion_error import InversionError
@@ -233,8 +233,10 @@ def test_hardover_half_of_pi(hardover):
 
 
 def test_nominal_roll_tracking_within_andi_plus_20_percent():
+    """Against ANDI engaged from the start (its default engagement at 10 s would leave the
+    doublet at 5 s to its PI law, whose error is twice ANDI's)."""
     ansc = H.fly(ANSCLaw(), H.Setup(H.doublet_pilot(), 30.0))
-    andi = H.fly(ANDILaw(), H.Setup(H.doublet_pilot(), 30.0))
+    andi = H.fly(ANDILaw(engage=EngageConfig(andi_engage_time=0.0)), H.Setup(H.doublet_pilot(), 30.0))
     assert ansc.rms("e_p", 5.0, 15.0) <= 1.2 * andi.rms("e_p", 5.0, 15.0)
 
 

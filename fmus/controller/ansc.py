@@ -278,14 +278,15 @@ class ANSCLaw(RateLaw):
         limits = (self.da_lim, self.de_lim, self.dr_lim)
         for i, (_, _, _, gamma, eta, k_eps) in enumerate(self._axis_gains):
             w, zeta, si = self.weights[i], zetas[i], sv[i]
+            eps_i = dead_zone(eps[i], self.gains.eps_dead)
             lo, hi = limits[i]
             excess = u[i] - hi if u[i] > hi else u[i] - lo if u[i] < lo else 0.0
             if excess != 0.0:
                 # d nu_nn = -gamma h |zeta|^2 (s + k_eps eps) moves the surface by d nu / b_ii
-                d_surface = -gamma * _sign(si + k_eps * dead_zone(eps[i], self.gains.eps_dead)) / b[i][i]
+                d_surface = -gamma * _sign(si + k_eps * eps_i) / b[i][i]
                 if d_surface * excess > 0.0:
                     continue
-            weight_update(w, zeta, si, gamma, eta, h, k_eps, dead_zone(eps[i], self.gains.eps_dead))
+            weight_update(w, zeta, si, gamma, eta, h, k_eps, eps_i)
 
 
 def _sign(x: float) -> float:
