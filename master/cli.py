@@ -92,7 +92,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_campaign(args: argparse.Namespace) -> int:
-    from .study.campaign import CampaignSettings, MonteCarloSettings, TurbulenceSettings, run_campaign
+    from .study.campaign import (
+        CampaignSettings,
+        DetectionSettings,
+        MonteCarloSettings,
+        TurbulenceSettings,
+        run_campaign,
+    )
 
     mc = None
     if args.monte_carlo:
@@ -113,8 +119,16 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
         turbulence = TurbulenceSettings(intensities=levels, seeds=tuple(int(s) for s in seeds))
     elif args.seeds:
         raise FtfcError("--seeds: only with --turbulence")
+    detection = None
+    if args.detection_flights is not None:
+        given = {"flights": args.detection_flights, "per_case": args.detection_per_case,
+                 "duration": args.detection_duration}
+        detection = DetectionSettings(**{k: v for k, v in given.items() if v is not None})
+    elif args.detection_per_case is not None or args.detection_duration is not None:
+        raise FtfcError("--detection-per-case, --detection-duration: only with --detection-flights")
     settings = CampaignSettings(coupling_study=not args.no_coupling_study, monte_carlo=mc, turbulence=turbulence,
-                                stop_time=args.stop_time, fmu_dir=Path(args.fmu_dir))
+                                detection=detection, detection_dir=Path(args.detection_dir) if args.detection_dir
+                                else None, stop_time=args.stop_time, fmu_dir=Path(args.fmu_dir))
     if args.workers is not None and args.workers < 1:
         raise FtfcError(f"--workers {args.workers}: must be at least 1")
     state = run_campaign(Path(args.out), workers=args.workers, scheduler=args.scheduler, settings=settings,
@@ -152,6 +166,14 @@ def _add_campaign_parser(sub, default_out: Path) -> None:
     p.add_argument("--turbulence", help="also fly the failure in Dryden turbulence of these intensities, "
                    "e.g. light,moderate (every controller, each seed of --seeds)")
     p.add_argument("--seeds", help="comma-separated turbulence seeds (default 1,2,3)")
+    p.add_argument("--detection-flights", type=int, dest="detection_flights", metavar="N",
+                   help="also fly the detection study: N randomized nominal flights (report: Failure detection)")
+    p.add_argument("--detection-per-case", type=int, dest="detection_per_case", metavar="K",
+                   help="flights per failure case of the detection study (default 3)")
+    p.add_argument("--detection-duration", type=float, dest="detection_duration", metavar="S",
+                   help="length of each detection flight [s] (default 120)")
+    p.add_argument("--detection-dir", dest="detection_dir", metavar="DIR",
+                   help="show an existing ftfc detection results folder in the report")
     p.add_argument("--stop-time", type=float, dest="stop_time", help="shorten every run (for a quick look)")
     p.add_argument("--fmu-dir", default=str(default_out), dest="fmu_dir")
     p.add_argument("--quiet", action="store_true")
@@ -205,6 +227,8 @@ def make_parser() -> argparse.ArgumentParser:
     add_piloted_parsers(sub)
     from .study.detection_cli import add_parser as add_detection_parser
     add_detection_parser(sub)
+    from .study.report_cli import add_parser as add_report_parser
+    add_report_parser(sub)
     return parser
 
 

@@ -18,7 +18,10 @@ Stages (jobs run in parallel on local processes or a Dask cluster, ``ftfc.study.
    Dryden turbulence of the given intensities (Wind.fmu), over several seeds;
 6. optionally a Monte Carlo sweep of the hardover offset, failure time and controller, each
    run scored controllable or not (``jobs.controllable``);
-7. the report (``ftfc.study.report``): DIR/index.html with figures, tables and metrics.csv/json.
+7. optionally the detection study (``ftfc.study.detection``): randomized nominal and failure
+   flights by PI with the identifier setting the campaign selected, into DIR/detection (or an
+   existing ``ftfc detection`` folder is included), for the report's "Failure detection";
+8. the report (``ftfc.study.report``): DIR/index.html with figures, tables and metrics.csv/json.
 
 Progress is printed as jobs finish; a failed job is reported and the others still complete.
 """
@@ -27,6 +30,7 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
+import json
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -73,6 +77,25 @@ class TurbulenceSettings:
     seeds: tuple[int, ...] = (1, 2, 3)
 
 
+@dataclass(frozen=True)
+class DetectionSettings:
+    """The detection stage: ``flights`` randomized nominal flights (per wind condition) and
+    ``per_case`` flights of every failure case, each ``duration`` s (``detection.study_specs``)."""
+
+    flights: int = 20
+    per_case: int = 3
+    duration: float = 120.0
+    seed: int = 0
+    turbulence: tuple[str | None, ...] = (None,)
+
+    def __post_init__(self) -> None:
+        if self.flights < 0 or self.per_case < 0 or self.flights + self.per_case == 0:
+            raise FtfcError(f"detection stage: flights {self.flights}, per case {self.per_case}: "
+                            "need at least one flight and no negative count")
+        if not self.duration > 0.0:
+            raise FtfcError(f"detection stage: duration {self.duration}: must be a positive time [s]")
+
+
 @dataclass
 class CampaignSettings:
     """What the campaign runs; defaults are the study of seed 000."""
@@ -85,6 +108,10 @@ class CampaignSettings:
     coupling_study: bool = True
     monte_carlo: MonteCarloSettings | None = None
     turbulence: TurbulenceSettings | None = None
+    detection: DetectionSettings | None = None
+    """Fly the detection study too (off by default: it is long)."""
+    detection_dir: Path | None = None
+    """An existing ``ftfc detection`` results folder to show in the report instead."""
     stop_time: float | None = None
     fmu_dir: Path = DEFAULT_OUT
 
@@ -126,6 +153,8 @@ class CampaignState:
     turbulence: dict[str, dict[str, Any]] = field(default_factory=dict)
     """Runs of stage 5 by name: controller, intensity, seed and metrics."""
     indi_derivatives: dict[str, float] = field(default_factory=dict)
+    detection: str | None = None
+    """The detection study's results folder the report shows (stage 7), if any."""
     failed: list[FailedJob] = field(default_factory=list)
     wall_time: float = 0.0
     workers: int = 1
@@ -136,6 +165,29 @@ class CampaignState:
         for run in data["runs"].values():
             run.pop("plot")
         return data
+
+
+def load_state(path: Path | str) -> CampaignState:
+    """A campaign's state read back from its ``campaign.json`` (the report's input; the
+    figures then read the runs' results.csv files)."""
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise FtfcError(f"{path}: no such file (not a campaign folder; make one with ftfc campaign)") from None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise FtfcError(f"{path}: not a readable campaign.json ({exc})") from None
+    names = {f.name for f in dataclasses.fields(CampaignState)}
+    required = {f.name for f in dataclasses.fields(CampaignState)
+                if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING}
+    missing = sorted(required - set(data)) if isinstance(data, dict) else ["scenarios"]
+    if missing:
+        raise FtfcError(f"{path}: no {missing[0]!r} (not a campaign.json)")
+    kw = {k: v for k, v in data.items() if k in names}
+    kw["controllers"] = tuple(kw["controllers"])
+    kw["runs"] = {n: RunRecord(**r) for n, r in kw.get("runs", {}).items()}
+    kw["failed"] = [FailedJob(**f) for f in kw.get("failed", [])]
+    return CampaignState(**kw)
 
 
 def turbulence_run_name(controller: str, intensity: str, seed: int) -> str:
@@ -279,6 +331,29 @@ class Campaign:
             first += self._monte_carlo({})
         run_jobs(self.executor, first, on_result=self._on_result)
 
+    def detection_study(self) -> None:
+        """Stage 7: the detection study into DIR/detection, flown by PI with the identifier
+        setting the campaign selected (the scenario's identifier parameters, the selected
+        monitor and forgetting factor), on the campaign's executor; then its trade-off."""
+        from .detection import run_detection_study, study_specs
+        from .detection_cli import write_results
+
+        ds = self.settings.detection
+        identifier = {**self.scenario_identifier,
+                      **{k.split(".", 1)[1]: v for k, v in self.identifier.items()}}
+        specs = study_specs(ds.flights, ds.per_case, ds.seed, ds.duration, turbulence=ds.turbulence)
+        folder = self.out / "detection"
+        summary = run_detection_study(folder, specs, "PI", self.settings.fmu_dir, identifier=identifier, store=True,
+                                      executor=self.executor)
+        for name, error in summary["errors"].items():
+            self._progress({"name": name, "ok": False, "error": error, "wall_time": 0.0})
+        records = json.loads((folder / "records.json").read_text())
+        if not records:
+            raise FtfcError("every flight of the detection stage failed")
+        write_results(folder, summary, records, identifier, executor=self.executor)
+        self.state.detection = str(folder)
+        self.log(f"detection study: {len(records)} flights in {folder}")
+
     def _monte_carlo(self, indi: dict[str, Any]) -> list[Job]:
         return self._submit("montecarlo", monte_carlo_jobs(self.settings.monte_carlo, self.scenarios["failure"],
                                                            self.common, self.identifier, indi))
@@ -320,6 +395,12 @@ def run_campaign(out: Path, workers: int | None = None, scheduler: str | None = 
     """Run the campaign into ``out``; return everything the report is made from."""
     st = settings or CampaignSettings()
     out = Path(out)
+    if st.detection is not None and st.detection_dir is not None:
+        raise FtfcError("campaign: fly a detection study or include an existing one, not both")
+    if st.detection_dir is not None:
+        from .report.detection import load_detection
+
+        load_detection(st.detection_dir)     # fail before the runs on a bad folder
     (out / "runs").mkdir(parents=True, exist_ok=True)
     t_start = time.perf_counter()
     build_project(st.fmu_dir, log=log)
@@ -330,10 +411,14 @@ def run_campaign(out: Path, workers: int | None = None, scheduler: str | None = 
         campaign.t_start = t_start
         campaign.monitor_study(campaign.study_flights())
         campaign.main_runs()
+        if st.detection is not None:
+            campaign.detection_study()
     finally:
         if own:
             ex.close()
     state = campaign.state
+    if st.detection_dir is not None:
+        state.detection = str(st.detection_dir)
     state.wall_time = time.perf_counter() - t_start
     write_json(state.to_json(), out / "campaign.json", indent=1)
     if report:

@@ -16,9 +16,11 @@ noise on; still air or light turbulence. Each record keeps the lowest airspeed f
   after it; the delay is that of the first reset; per case the probability, the median and
   95th percentile of the delay and how often each channel fired.
 
-:func:`run_detection_study` runs the flights on the local executor (``ftfc.study.executor``)
-and writes every flight's record to ``records.json``; :func:`summarize` computes both tables
-from the records (so the study's numbers can be recomputed from what it stored).
+:func:`run_detection_study` runs the flights on local processes or a Dask cluster
+(``ftfc.study.executor``) and writes every flight's record to ``records.json``;
+:func:`summarize` computes both tables from the records (so the study's numbers can be
+recomputed from what it stored); :func:`tradeoff` re-identifies the stored flights offline
+for each target false-alarm rate (the trade-off curve), on the same executors.
 """
 
 from __future__ import annotations
@@ -194,9 +196,10 @@ def summarize(records: list[dict[str, Any]], detect_window: float = 10.0) -> dic
     for rec in records:
         tf = rec["failure_time"]
         wind = rec["turbulence"] or "still"
-        a = alarms.setdefault(wind, {"hours": 0.0, "flights": 0, "counts": dict.fromkeys(CHANNELS, 0)})
+        a = alarms.setdefault(wind, {"hours": 0.0, "flights": 0, "seeds": [], "counts": dict.fromkeys(CHANNELS, 0)})
         a["hours"] += (rec["duration"] if tf is None else tf) / 3600.0
         a["flights"] += 1
+        a["seeds"].append(rec["seed"])
         for c, ts in rec["resets"].items():
             a["counts"][c] += sum(1 for t in ts if tf is None or t <= tf)
         if tf is None:
@@ -210,6 +213,7 @@ def summarize(records: list[dict[str, Any]], detect_window: float = 10.0) -> dic
             for c in fired:
                 d["fired"][c] += 1
     for a in alarms.values():
+        a["seeds"].sort()
         a["per_hour"] = {c: n / a["hours"] if a["hours"] else None for c, n in a["counts"].items()}
         a["total_per_hour"] = sum(a["counts"].values()) / a["hours"] if a["hours"] else None
     for d in cases.values():
@@ -236,25 +240,102 @@ def study_specs(n_nominal: int, n_per_case: int, seed: int = 0, duration: float 
     return specs
 
 
+def study_executor(workers: int | None = 1, scheduler: str | None = None):
+    """The executor of a study: a Dask cluster at ``scheduler`` (``tcp://host:8786``), else
+    ``workers`` local processes (``ftfc.study.executor``)."""
+    from .executor import DaskExecutor, LocalExecutor
+
+    return DaskExecutor(scheduler) if scheduler else LocalExecutor(workers)
+
+
+def job_name(spec: FlightSpec) -> str:
+    """The name of a study flight's job (and of its stored ``<name>.npz``)."""
+    return f"flight-{spec.seed}-{spec.case or 'nominal'}-{spec.turbulence or 'still'}"
+
+
 def run_detection_study(out: Path | str, specs: list[FlightSpec], controller: str = "PI",
-                        fmu_dir: Path | str = "build/fmus", workers: int = 1,
-                        identifier: dict[str, Any] | None = None, store: bool = False) -> dict[str, Any]:
-    """Fly ``specs`` on ``workers`` local processes; write records.json and summary.json into
-    ``out``; return the summary (with the failed jobs' messages, if any). ``store``: keep
-    each flight's identifier inputs in ``out/flights/<job name>.npz`` (records name them)."""
-    from .executor import LocalExecutor, run_jobs
+                        fmu_dir: Path | str = "build/fmus", workers: int | None = 1,
+                        identifier: dict[str, Any] | None = None, store: bool = False,
+                        scheduler: str | None = None, executor: Any = None) -> dict[str, Any]:
+    """Fly ``specs``; write records.json and summary.json into ``out``; return the summary
+    (with the failed jobs' messages, if any). The flights run on ``executor`` when given (an
+    ``ftfc.study.executor.Executor``, left open), else on the Dask cluster at ``scheduler``,
+    else on ``workers`` local processes. ``store``: keep each flight's identifier inputs in
+    ``out/flights/<job name>.npz`` (records name them; on Dask ``out`` must be a folder every
+    worker can write to)."""
+    from .executor import run_jobs
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    jobs = [DetectionJob(f"flight-{s.seed}-{s.case or 'nominal'}-{s.turbulence or 'still'}", s, controller,
-                         str(fmu_dir), dict(identifier or {}), str(out / "flights") if store else None)
-            for s in specs]
-    with LocalExecutor(workers) as ex:
+    jobs = [DetectionJob(job_name(s), s, controller, str(fmu_dir), dict(identifier or {}),
+                         str((out / "flights").resolve()) if store else None) for s in specs]
+    ex = executor or study_executor(workers, scheduler)
+    try:
         results = run_jobs(ex, jobs)
+    finally:
+        if executor is None:
+            ex.close()
     records = sorted(({**r["record"], "name": r["name"]} for r in results if r.get("ok")), key=lambda r: r["name"])
     errors = {r["name"]: r["error"] for r in results if not r.get("ok")}
     (out / "records.json").write_text(json.dumps(records, indent=1))
     summary = {**summarize(records), "errors": errors, "controller": controller,
-               "identifier": identifier or {}}
+               "identifier": identifier or {}, "workers": ex.workers}
     (out / "summary.json").write_text(json.dumps(summary, indent=1))
     return summary
+
+
+TRADEOFF_RATES = (1e-3, 1e-2, 1e-1, 1.0, 10.0)
+"""Target false-alarm rates [per channel per hour] of the trade-off curve."""
+
+
+@dataclass
+class ReidentifyFlightJob:
+    """One stored study flight re-identified offline with identifier ``settings`` (an
+    executor job of the trade-off curve)."""
+
+    name: str
+    path: str
+    record: dict[str, Any]
+    settings: dict[str, Any]
+
+    def execute(self) -> dict[str, Any]:
+        """The flight's record under ``settings`` (:func:`reidentify_flight`)."""
+        return {"record": reidentify_flight(self.path, self.record, **self.settings)}
+
+
+def tradeoff_row(rate: float, records: list[dict[str, Any]]) -> dict[str, Any]:
+    """One point of the trade-off curve from the flights re-identified at target ``rate``:
+    false alarms per hour (all channels, all winds), detection probability over the failure
+    flights, the median of the cases' median delays [s] and each case's numbers."""
+    s = summarize(records)
+    hours = sum(a["hours"] for a in s["false_alarms"].values())
+    alarms = sum(sum(a["counts"].values()) for a in s["false_alarms"].values())
+    delays = [d["delay_median"] for d in s["detection"].values() if d["delay_median"] is not None]
+    flights = sum(d["flights"] for d in s["detection"].values())
+    detected = sum(d["probability"] * d["flights"] for d in s["detection"].values())
+    return {"false_alarms_per_hour_target": rate, "false_alarms_per_hour": alarms / hours if hours else None,
+            "detection_probability": detected / flights if flights else None,
+            "delay_median": float(np.median(delays)) if delays else None,
+            "detection": {c: {k: d[k] for k in ("probability", "delay_median", "delay_p95")}
+                          for c, d in s["detection"].items()}}
+
+
+def tradeoff(out: Path | str, records: list[dict[str, Any]], identifier: dict[str, Any],
+             rates: tuple[float, ...] = TRADEOFF_RATES, executor: Any = None) -> list[dict[str, Any]]:
+    """Per target rate ``false_alarms_per_hour``: the stored flights (``out/flights``)
+    re-identified offline (on ``executor`` when given, else in this process), one
+    :func:`tradeoff_row` each. Offline the controller does not see the new resets: the
+    flights are the ones flown."""
+    from .executor import execute_job, run_jobs
+
+    flights = Path(out).resolve() / "flights"
+    jobs = [ReidentifyFlightJob(f"{r['name']}@{rate:g}", str(flights / f"{r['name']}.npz"), r,
+                                {**identifier, "false_alarms_per_hour": rate})
+            for rate in rates for r in records]
+    results = run_jobs(executor, jobs) if executor is not None else [execute_job(j) for j in jobs]
+    failed = [r for r in results if not r["ok"]]
+    if failed:
+        from ..errors import FtfcError
+        raise FtfcError(f"trade-off: re-identifying {failed[0]['name']} failed: {failed[0]['error']}")
+    by_name = {r["name"]: r["record"] for r in results}
+    return [tradeoff_row(rate, [by_name[f"{r['name']}@{rate:g}"] for r in records]) for rate in rates]

@@ -169,6 +169,33 @@ def surfaces_figure(out: Path, d: dict[str, np.ndarray], ctrl: str, failure_time
     return _save(fig, out / f"fig_surfaces_{ctrl}.png")
 
 
+def tradeoff_figure(rows: list[dict[str, Any]], path: Path) -> str:
+    """The detection study's trade-off curve: median detection delay [s] (left) and detection
+    probability (right) against the measured false-alarm rate [1/h, all channels], one point
+    per target rate ``false_alarms_per_hour`` (``detection.tradeoff`` rows)."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    fa = [np.nan if r["false_alarms_per_hour"] is None else r["false_alarms_per_hour"] for r in rows]
+    panels = ((axes[0], "delay_median", 1.0, "median detection delay over the cases [s]"),
+              (axes[1], "detection_probability", 100.0, "detection probability over the failure flights [%]"))
+    for ax, key, scale, label in panels:
+        y = [np.nan if r[key] is None else r[key] * scale for r in rows]
+        ax.plot(fa, y, "o-")
+        points: dict[tuple[float, float], list[str]] = {}
+        for r, x, yy in zip(rows, fa, y):
+            if np.isfinite(x) and np.isfinite(yy):
+                points.setdefault((x, yy), []).append(f"{r['false_alarms_per_hour_target']:g}")
+        for (x, yy), targets in points.items():     # coinciding points share one label
+            ax.annotate(f"target {', '.join(targets)} /h", (x, yy), fontsize=7, textcoords="offset points",
+                        xytext=(3, 3))
+        ax.set_xlabel("measured false alarms per flight hour (all channels) [1/h]")
+        ax.set_ylabel(label)
+        ax.grid(True, alpha=0.3)
+    axes[1].set_ylim(-5.0, 105.0)
+    fig.suptitle("Detection against false alarms as the target rate false_alarms_per_hour is varied")
+    return _save(fig, path)
+
+
 def draw_all(out: Path, data: Data, state: Any, truth: dict[str, float], expected: dict[str, float]) -> dict[str, str]:
     """Every figure of the report: key -> file name (missing runs leave their figure out)."""
     tf = state.failure_time

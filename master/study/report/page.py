@@ -91,8 +91,9 @@ NOTES = {
 }
 
 
-def page(state: Any, figs: dict[str, str], truth: dict[str, float], expected: dict[str, float]) -> str:
-    """The whole index.html."""
+def page(state: Any, figs: dict[str, str], truth: dict[str, float], expected: dict[str, float],
+         detection: str = "") -> str:
+    """The whole index.html; ``detection``: the "Failure detection" section's HTML, if any."""
     parts = [
         f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>ftfc campaign</title><style>{CSS}</style>"
         "</head><body><h1>Fault-tolerant flight control of the Citation 500: campaign report</h1>",
@@ -113,6 +114,8 @@ def page(state: Any, figs: dict[str, str], truth: dict[str, float], expected: di
                   "over the seeds (docs/wind.md).</p>"]
     if state.monte_carlo:
         parts += ["<h2>Monte Carlo</h2>", html_table(tables.monte_carlo_table(state))]
+    if detection:
+        parts.append(detection)
     for key, fname in figs.items():
         title = (FIGURE_TITLES.get(key)
                  or f"Control surfaces vs commands and references: {key.split('_', 1)[1]} (graph 4)")
@@ -123,12 +126,17 @@ def page(state: Any, figs: dict[str, str], truth: dict[str, float], expected: di
 
 
 def write_report(out: Path, state: Any) -> Path:
-    """Write index.html, the figures and metrics.csv/json of campaign ``state`` into ``out``."""
+    """Write index.html, the figures and metrics.csv/json of campaign ``state`` into ``out``;
+    with ``state.detection`` (an ``ftfc detection`` results folder) the page has a "Failure
+    detection" section (``report.detection``)."""
+    from .detection import load_detection, section
+
     out = Path(out)
+    detection = section(load_detection(state.detection), out) if state.detection else ""
     truth = citation().aero
     expected = expected_derivatives(truth, FailureConfig(**state.failure))
     figs = draw_all(out, run_columns(state), state, truth, expected)
     write_metrics(out, state)
     path = out / "index.html"
-    path.write_text(page(state, figs, truth, expected))
+    path.write_text(page(state, figs, truth, expected, detection))
     return path

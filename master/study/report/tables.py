@@ -3,6 +3,7 @@ page renders them (``page.html_table``); numbers in SI inside, degrees only in t
 
 from __future__ import annotations
 
+import html
 import math
 from typing import Any
 
@@ -168,3 +169,61 @@ def turbulence_table(state: Any) -> Table:
         rows.append(cells)
     return ["controller", "turbulence", "seeds", "RMS p err after failure [deg/s], mean ± sd",
             "bank excursion at failure [deg], mean ± sd"], rows
+
+
+def seed_ranges(seeds: list[int]) -> str:
+    """Seeds as compact text: runs of consecutive seeds as ``first-last`` (``0-19, 100000``)."""
+    out: list[str] = []
+    for s in sorted(seeds):
+        if out and out[-1][1] == s - 1:
+            out[-1] = (out[-1][0], s)
+        else:
+            out.append((s, s))
+    return ", ".join(f"{a}" if a == b else f"{a}-{b}" for a, b in out)
+
+
+def false_alarm_table(summary: dict[str, Any]) -> Table:
+    """False alarms per channel per flight hour, per wind condition (``detection.summarize``):
+    hours flown, flights, seeds, the alarms counted and the rates."""
+    from ftfc_fmus.common.contract import CHANNELS
+
+    rows = []
+    for wind, a in summary["false_alarms"].items():
+        rows.append([html.escape(wind), fmt(a["hours"], 1.0, 3), str(a["flights"]), seed_ranges(a.get("seeds", [])),
+                     str(sum(a["counts"].values()))] + [fmt(a["per_hour"][c], 1.0, 1) for c in CHANNELS]
+                    + [fmt(a["total_per_hour"], 1.0, 1)])
+    headers = (["wind", "hours flown [h]", "flights", "seeds", "false alarms"]
+               + [f"{c} [1/h]" for c in CHANNELS] + ["all channels [1/h]"])
+    return headers, rows
+
+
+def detection_table(summary: dict[str, Any]) -> Table:
+    """Detection per failure case: flights, probability, delay median and 95th percentile
+    [s], and the share of the detections in which each channel fired."""
+    rows = []
+    for case, d in summary["detection"].items():
+        fired = " ".join(f"{c} {f:.0%}" for c, f in d["fired"].items() if f) or "-"
+        detected = round(d["probability"] * d["flights"])
+        rows.append([html.escape(case), str(d["flights"]), str(detected), f"{d['probability']:.0%}",
+                     fmt(d["delay_median"], 1.0, 2), fmt(d["delay_p95"], 1.0, 2), fired])
+    window = summary["detect_window"]
+    headers = ["failure case", "flights", "detected", f"probability (within {window:g} s)", "delay median [s]",
+               "delay 95th percentile [s]", "channels fired (share of detections)"]
+    return headers, rows
+
+
+def tradeoff_table(rows: list[dict[str, Any]]) -> Table:
+    """The trade-off curve's points: target rate, measured false alarms, detection
+    probability and median delay."""
+    out = [[f"{r['false_alarms_per_hour_target']:g}", fmt(r["false_alarms_per_hour"], 1.0, 1),
+            fmt(r["detection_probability"], 100.0, 0), fmt(r["delay_median"], 1.0, 3)] for r in rows]
+    return ["target false_alarms_per_hour [1/h per channel]", "measured false alarms [1/h, all channels]",
+            "detection probability [%]", "median detection delay [s]"], out
+
+
+def markdown_table(table: Table) -> str:
+    """A (headers, rows) table as Markdown."""
+    headers, rows = table
+    lines = ["| " + " | ".join(headers) + " |", "|" + "---|" * len(headers)]
+    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    return "\n".join(lines) + "\n"

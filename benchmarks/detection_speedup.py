@@ -1,0 +1,82 @@
+"""Speed-up of the detection study (issue 14): the same flights on 1 and then N workers.
+
+    python benchmarks/detection_speedup.py [--flights 12] [--duration 120] [--workers 2]
+        [--seed 0] [--dask]
+
+Flies ``--flights`` randomized nominal study flights of ``--duration`` s (sensor noise on,
+still air, PI, the identifier's defaults; ``detection.study_specs``) once on 1 local worker
+and once on ``--workers`` (``--dask``: on a dask.distributed LocalCluster of that many
+worker processes instead), in one process run, and prints both wall times, their ratio and
+the machine's load average before and after each measurement (a loaded machine shows
+there: the ratio is then not the code's).
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import os
+import tempfile
+import time
+
+from ftfc.build import DEFAULT_OUT, build_all
+from ftfc.study.detection import run_detection_study, study_specs
+from ftfc.study.executor import DaskExecutor, LocalExecutor
+
+
+def load() -> str:
+    """The 1, 5 and 15 min load averages as text."""
+    return " ".join(f"{x:.2f}" for x in os.getloadavg())
+
+
+@contextlib.contextmanager
+def executor(workers: int, dask: bool):
+    """``workers`` local processes, or a Dask LocalCluster of ``workers`` processes."""
+    if not dask:
+        with LocalExecutor(workers) as ex:
+            yield ex
+        return
+    import distributed
+
+    with distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+        yield DaskExecutor(client=client)
+
+
+def timed(specs, workers: int, dask: bool) -> tuple[float, dict]:
+    """Wall time of the study on ``workers`` workers (executor start-up included) and its summary."""
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        with executor(workers, dask) as ex:
+            summary = run_detection_study(tmp, specs, fmu_dir=DEFAULT_OUT, store=True, executor=ex)
+        wall = time.perf_counter() - t0
+    if summary["errors"]:
+        raise SystemExit(f"flights failed: {summary['errors']}")
+    return wall, summary
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--flights", type=int, default=12)
+    ap.add_argument("--duration", type=float, default=120.0)
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--dask", action="store_true", help="a dask.distributed LocalCluster instead of local processes")
+    args = ap.parse_args()
+    build_all(DEFAULT_OUT, log=lambda m: None)
+    specs = study_specs(args.flights, 0, args.seed, args.duration, cases=())
+    kind = "Dask LocalCluster worker process(es)" if args.dask else "local worker process(es)"
+    print(f"{len(specs)} nominal flights of {args.duration:g} s (seeds {specs[0].seed}-{specs[-1].seed}), "
+          f"{os.cpu_count()} cores, {kind}")
+    walls, summaries = {}, {}
+    for workers in (1, args.workers):
+        before = load()
+        walls[workers], summaries[workers] = timed(specs, workers, args.dask)
+        print(f"  {workers} worker(s): {walls[workers]:7.1f} s wall  (load average before {before}, after {load()})")
+    same = summaries[1]["false_alarms"] == summaries[args.workers]["false_alarms"]
+    print(f"  speed-up {args.workers} workers / 1: {walls[1] / walls[args.workers]:.2f}x "
+          f"(target >= 1.7x on 2 cores); same false-alarm table: {same}")
+
+
+if __name__ == "__main__":
+    main()

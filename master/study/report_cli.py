@@ -1,0 +1,35 @@
+"""``ftfc report``: write a campaign's report again from its folder (``campaign.json`` and
+the runs' results), optionally with an ``ftfc detection`` results folder as its "Failure
+detection" section."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+
+def _cmd_report(args) -> int:
+    from ..results import write_json
+    from .campaign import load_state
+    from .report import write_report
+    from .report.detection import load_detection
+
+    out = Path(args.campaign)
+    state = load_state(out / "campaign.json")
+    if args.detection:
+        load_detection(args.detection)          # a bad folder: one line, before anything is written
+        state.detection = str(args.detection)
+    path = write_report(out, state)
+    if args.detection:
+        write_json(state.to_json(), out / "campaign.json", indent=1)
+    print(f"report: {path}")
+    return 0
+
+
+def add_parser(sub) -> None:
+    """Add ``report`` to the ``ftfc`` subcommands."""
+    p = sub.add_parser("report", help="write a campaign's report again (optionally with a detection study)")
+    p.add_argument("campaign", help="the campaign folder (ftfc campaign --out)")
+    p.add_argument("--detection", metavar="DIR",
+                   help="an ftfc detection results folder: the report gains its Failure detection section "
+                   "(recorded in campaign.json)")
+    p.set_defaults(func=_cmd_report)
