@@ -6,9 +6,10 @@
 Flies ``--flights`` randomized nominal study flights of ``--duration`` s (sensor noise on,
 still air, PI, the identifier's defaults; ``detection.study_specs``) once on 1 local worker
 and once on ``--workers`` (``--dask``: on a dask.distributed LocalCluster of that many
-worker processes instead), in one process run, and prints both wall times, their ratio and
-the machine's load average before and after each measurement (a loaded machine shows
-there: the ratio is then not the code's).
+worker processes instead), in one process run, and prints both wall times, their ratio, the
+workers' CPU time (CPU / wall: how many cores the study got) and the machine's load average
+before and after each measurement (a loaded machine shows there: the ratio is then not the
+code's).
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import os
+import resource
 import tempfile
 import time
 
@@ -43,16 +45,23 @@ def executor(workers: int, dask: bool):
         yield DaskExecutor(client=client)
 
 
-def timed(specs, workers: int, dask: bool) -> tuple[float, dict]:
-    """Wall time of the study on ``workers`` workers (executor start-up included) and its summary."""
+def children_cpu() -> float:
+    """CPU time [s] of this process's finished child processes (the workers, once closed)."""
+    use = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return use.ru_utime + use.ru_stime
+
+
+def timed(specs, workers: int, dask: bool) -> tuple[float, float, dict]:
+    """Wall time of the study on ``workers`` workers (executor start-up included), the
+    workers' CPU time and the summary."""
     with tempfile.TemporaryDirectory() as tmp:
-        t0 = time.perf_counter()
+        cpu0, t0 = children_cpu(), time.perf_counter()
         with executor(workers, dask) as ex:
             summary = run_detection_study(tmp, specs, fmu_dir=DEFAULT_OUT, store=True, executor=ex)
-        wall = time.perf_counter() - t0
+        wall, cpu = time.perf_counter() - t0, children_cpu() - cpu0
     if summary["errors"]:
         raise SystemExit(f"flights failed: {summary['errors']}")
-    return wall, summary
+    return wall, cpu, summary
 
 
 def main() -> None:
@@ -71,8 +80,9 @@ def main() -> None:
     walls, summaries = {}, {}
     for workers in (1, args.workers):
         before = load()
-        walls[workers], summaries[workers] = timed(specs, workers, args.dask)
-        print(f"  {workers} worker(s): {walls[workers]:7.1f} s wall  (load average before {before}, after {load()})")
+        walls[workers], cpu, summaries[workers] = timed(specs, workers, args.dask)
+        print(f"  {workers} worker(s): {walls[workers]:7.1f} s wall, workers' CPU {cpu:7.1f} s "
+              f"({cpu / walls[workers]:.2f} cores busy on average; load average before {before}, after {load()})")
     same = summaries[1]["false_alarms"] == summaries[args.workers]["false_alarms"]
     print(f"  speed-up {args.workers} workers / 1: {walls[1] / walls[args.workers]:.2f}x "
           f"(target >= 1.7x on 2 cores); same false-alarm table: {same}")

@@ -253,3 +253,41 @@ def test_bad_detection_settings_name_the_parameter(name, value):
     from ftfc_fmus.identifier.model import SettingsError, settings
     with pytest.raises(SettingsError, match=name):
         settings(**{name: value})
+
+
+TINY = ((7, 25.0, None), (8, 35.0, "hardover-aileron"))
+"""A tiny study: one 25 s nominal flight, one 35 s flight with the aileron hardover at 30 s."""
+
+
+def test_detection_study_on_a_dask_cluster_gives_the_local_records_and_tradeoff(tmp_path, fmu_dir):
+    """The same two flights on one local process and on a dask.distributed LocalCluster of
+    two worker processes: the same records, stored flights and trade-off points."""
+    distributed = pytest.importorskip("distributed", reason="dask.distributed is not installed (pip install dask)")
+    import json
+
+    from ftfc.study.detection import FlightSpec, run_detection_study, tradeoff
+    from ftfc.study.executor import DaskExecutor
+    specs = [FlightSpec(seed, duration, case) for seed, duration, case in TINY]
+    local = run_detection_study(tmp_path / "local", specs, fmu_dir=fmu_dir, workers=1, store=True)
+    records = json.loads((tmp_path / "local" / "records.json").read_text())
+    rates = (1e-2, 1.0)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+        ex = DaskExecutor(client=client)
+        dask = run_detection_study(tmp_path / "dask", specs, fmu_dir=fmu_dir, store=True, executor=ex)
+        assert dask["errors"] == {} and dask["workers"] == 2
+        on_dask = json.loads((tmp_path / "dask" / "records.json").read_text())
+        assert on_dask == records
+        assert sorted(p.name for p in (tmp_path / "dask" / "flights").iterdir()) == sorted(
+            f"{r['name']}.npz" for r in records)
+        curve = tradeoff(tmp_path / "dask", on_dask, {}, rates, executor=ex)
+    assert dask["false_alarms"] == local["false_alarms"] and dask["detection"] == local["detection"]
+    assert curve == tradeoff(tmp_path / "local", records, {}, rates)
+    assert curve[0]["detection"]["hardover-aileron"]["probability"] == 1.0
+
+
+def test_detection_cli_rejects_zero_workers(tmp_path, capsys):
+    from ftfc.cli import main
+    assert main(["detection", "--out", str(tmp_path), "--workers", "0"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--workers 0" in err[0]

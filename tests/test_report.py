@@ -47,3 +47,126 @@ def test_an_empty_campaign_still_writes_a_page_and_metrics(tmp_path):
     page = write_report(tmp_path, _state()).read_text()
     assert "Handling qualities" in page and "Monitor study" in page
     assert json.loads((tmp_path / "metrics.json").read_text()) == {}
+
+
+# ---------------------------------------------------------------- the Failure detection section
+
+DATA = __import__("pathlib").Path(__file__).resolve().parent / "data"
+
+
+@pytest.fixture(scope="module")
+def detection_campaign(fmu_dir, tmp_path_factory):
+    """The campaign's detection stage on its own (no other stage run): one 35 s nominal
+    flight and one 35 s aileron hardover flight, on two local processes."""
+    from ftfc.study.campaign import Campaign, CampaignSettings, DetectionSettings
+    from ftfc.study.executor import LocalExecutor
+
+    out = tmp_path_factory.mktemp("campaign-detection")
+    settings = CampaignSettings(failure_scenario=DATA / "short_failure.toml",
+                                nominal_scenario=DATA / "short_nominal.toml", fmu_dir=fmu_dir,
+                                detection=DetectionSettings(flights=1, per_case=1, duration=35.0,
+                                                            cases=("hardover-aileron",)))
+    with LocalExecutor(2) as ex:
+        campaign = Campaign(out, settings, ex, log=lambda m: None)
+        campaign.detection_study()
+    return out, campaign.state
+
+
+def _row(cells: list[str]) -> str:
+    return "<tr>" + "".join(f"<td>{c}</td>" for c in cells) + "</tr>"
+
+
+def _expected_alarm_row(records: list[dict]) -> list[str]:
+    """The still-air false-alarm row recomputed by hand from the stored records."""
+    from ftfc_fmus.common.contract import CHANNELS
+
+    hours = sum(r["failure_time"] if r["failure_time"] is not None else r["duration"] for r in records) / 3600.0
+    counts = {c: sum(1 for r in records for t in r["resets"][c]
+                     if r["failure_time"] is None or t <= r["failure_time"]) for c in CHANNELS}
+    seeds = sorted(r["seed"] for r in records)
+    return (["still", f"{hours:.3f}", str(len(records)), ", ".join(str(s) for s in seeds), str(sum(counts.values()))]
+            + [f"{counts[c] / hours:.1f}" for c in CHANNELS] + [f"{sum(counts.values()) / hours:.1f}"])
+
+
+def test_campaign_detection_stage_writes_a_section_whose_numbers_come_from_the_records(detection_campaign):
+    out, state = detection_campaign
+    folder = out / "detection"
+    assert state.detection == str(folder) and not state.failed
+    for name in ("records.json", "summary.json", "tradeoff.json", "tradeoff.png"):
+        assert (folder / name).is_file(), name
+    records = json.loads((folder / "records.json").read_text())
+    assert sorted(r["case"] or "" for r in records) == ["", "hardover-aileron"]
+    page = write_report(out, state).read_text()
+    assert "<h2>Failure detection</h2>" in page
+    assert _row(_expected_alarm_row(records)) in page
+    hard = next(r for r in records if r["case"] == "hardover-aileron")
+    delay = min(t for ts in hard["resets"].values() for t in ts if t > hard["failure_time"]) - hard["failure_time"]
+    assert f"<td>hardover-aileron</td><td>1</td><td>1</td><td>100%</td><td>{delay:.2f}</td>" in page
+    assert "src='fig_detection_tradeoff.png'" in page and (out / "fig_detection_tradeoff.png").stat().st_size > 10_000
+    rows = json.loads((folder / "tradeoff.json").read_text())
+    for r in rows:   # the trade-off table shows the stored points
+        assert f"<td>{r['false_alarms_per_hour_target']:g}</td><td>{r['false_alarms_per_hour']:.1f}</td>" in page
+
+    # recomputed from records.json, not copied from summary.json: an extra X reset before
+    # the failure of the hardover flight shows up in the table
+    stored = json.loads((folder / "summary.json").read_text())["false_alarms"]["still"]["counts"]
+    hard["resets"]["X"] = sorted(hard["resets"]["X"] + [10.0])
+    (folder / "records.json").write_text(json.dumps(records))
+    page = write_report(out, state).read_text()
+    row = _expected_alarm_row(records)
+    assert int(row[4]) == sum(stored.values()) + 1 and _row(row) in page
+
+
+def test_ftfc_report_adds_an_existing_detection_folder(detection_campaign, tmp_path, capsys):
+    from ftfc.cli import main
+
+    out, _ = detection_campaign
+    campaign = tmp_path / "campaign"
+    campaign.mkdir()
+    (campaign / "campaign.json").write_text(json.dumps(_state().to_json()))
+    assert main(["report", str(campaign), "--detection", str(out / "detection")]) == 0
+    page = (campaign / "index.html").read_text()
+    assert "<h2>Failure detection</h2>" in page and (campaign / "fig_detection_tradeoff.png").is_file()
+    assert json.loads((campaign / "campaign.json").read_text())["detection"] == str(out / "detection")
+    assert main(["report", str(campaign)]) == 0       # recorded: the section stays
+    assert "<h2>Failure detection</h2>" in (campaign / "index.html").read_text()
+    capsys.readouterr()
+
+
+@pytest.mark.parametrize("make, message", [
+    (lambda d: None, "no such folder"),
+    (lambda d: d.mkdir() or (d / "records.json").write_text("[]"), "missing summary.json, tradeoff.json"),
+    (lambda d: d.mkdir() or [(d / n).write_text("{") for n in ("records.json", "summary.json", "tradeoff.json")],
+     "records.json: not a readable JSON file"),
+    (lambda d: d.mkdir() or [(d / n).write_text(t) for n, t in
+                             (("records.json", '[{"seed": 1}]'), ("summary.json", "{}"), ("tradeoff.json", "[]"))],
+     "record 0 has no 'name'"),
+])
+def test_a_bad_detection_folder_is_a_one_line_error_naming_it(tmp_path, capsys, make, message):
+    from ftfc.cli import main
+
+    campaign = tmp_path / "campaign"
+    campaign.mkdir()
+    (campaign / "campaign.json").write_text(json.dumps(_state().to_json()))
+    bad = tmp_path / "det"
+    make(bad)
+    assert main(["report", str(campaign), "--detection", str(bad)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and str(bad) in err[0] and message in err[0], err
+    assert not (campaign / "index.html").exists()
+
+
+def test_campaign_checks_the_detection_options_before_running(tmp_path, capsys):
+    from ftfc.cli import main
+
+    missing = tmp_path / "nope"
+    assert main(["campaign", "--out", str(tmp_path / "c"), "--detection-dir", str(missing)]) == 2
+    assert str(missing) in capsys.readouterr().err
+    assert not (tmp_path / "c").exists()
+    assert main(["campaign", "--out", str(tmp_path / "c"), "--detection-per-case", "1"]) == 2
+    assert "--detection-flights" in capsys.readouterr().err
+    assert main(["campaign", "--out", str(tmp_path / "c"), "--detection-flights", "0",
+                 "--detection-per-case", "0"]) == 2
+    assert "at least one flight" in capsys.readouterr().err
+    assert main(["report", str(tmp_path)]) == 2
+    assert "campaign.json: no such file" in capsys.readouterr().err

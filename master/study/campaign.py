@@ -79,14 +79,17 @@ class TurbulenceSettings:
 
 @dataclass(frozen=True)
 class DetectionSettings:
-    """The detection stage: ``flights`` randomized nominal flights (per wind condition) and
-    ``per_case`` flights of every failure case, each ``duration`` s (``detection.study_specs``)."""
+    """The detection stage: ``flights`` randomized nominal flights per wind condition
+    (``turbulence``: None is still air) and ``per_case`` flights of each failure case of
+    ``cases`` (default: every case of ``detection.FAILURE_CASES``), each ``duration`` s
+    (``detection.study_specs``)."""
 
     flights: int = 20
     per_case: int = 3
     duration: float = 120.0
     seed: int = 0
     turbulence: tuple[str | None, ...] = (None,)
+    cases: tuple[str, ...] | None = None
 
     def __post_init__(self) -> None:
         if self.flights < 0 or self.per_case < 0 or self.flights + self.per_case == 0:
@@ -94,6 +97,11 @@ class DetectionSettings:
                             "need at least one flight and no negative count")
         if not self.duration > 0.0:
             raise FtfcError(f"detection stage: duration {self.duration}: must be a positive time [s]")
+        from .detection import FAILURE_CASES
+
+        unknown = [c for c in self.cases or () if c not in FAILURE_CASES]
+        if unknown:
+            raise FtfcError(f"detection stage: unknown failure case {unknown[0]!r} ({', '.join(FAILURE_CASES)})")
 
 
 @dataclass
@@ -335,13 +343,14 @@ class Campaign:
         """Stage 7: the detection study into DIR/detection, flown by PI with the identifier
         setting the campaign selected (the scenario's identifier parameters, the selected
         monitor and forgetting factor), on the campaign's executor; then its trade-off."""
-        from .detection import run_detection_study, study_specs
+        from .detection import FAILURE_CASES, run_detection_study, study_specs
         from .detection_cli import write_results
 
         ds = self.settings.detection
         identifier = {**self.scenario_identifier,
                       **{k.split(".", 1)[1]: v for k, v in self.identifier.items()}}
-        specs = study_specs(ds.flights, ds.per_case, ds.seed, ds.duration, turbulence=ds.turbulence)
+        cases = ds.cases if ds.cases is not None else tuple(FAILURE_CASES)
+        specs = study_specs(ds.flights, ds.per_case, ds.seed, ds.duration, cases, ds.turbulence)
         folder = self.out / "detection"
         summary = run_detection_study(folder, specs, "PI", self.settings.fmu_dir, identifier=identifier, store=True,
                                       executor=self.executor)

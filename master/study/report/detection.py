@@ -26,7 +26,8 @@ RECORD_KEYS = ("name", "seed", "case", "turbulence", "duration", "failure_time",
 TRADEOFF_KEYS = ("false_alarms_per_hour_target", "false_alarms_per_hour", "detection_probability", "delay_median")
 FIGURE = "fig_detection_tradeoff.png"
 HARDOVER_CHECK = ("hardover-aileron", "L", 0.5)
-"""Issue 14's check: the aileron hardover detected by L within 0.5 s (in >= 95 % of the flights)."""
+"""Issue 14's check: the aileron hardover detected by L within 0.5 s (in >= 95 % of the flights,
+``HARDOVER_SHARE``)."""
 
 
 @dataclass
@@ -88,27 +89,47 @@ def detected_within(records: list[dict[str, Any]], case: str, channel: str, limi
     return hit, len(flights)
 
 
+STILL_AIR_HOURS = 10.0
+"""Issue 14's still-air check: no false alarm in at least this many flight hours."""
+TURBULENCE_RATE = 1.0
+"""Issue 14's turbulence target: at most this many false alarms per flight hour, all channels."""
+HARDOVER_SHARE = 0.95
+
+
+def _verdict(ok: bool) -> str:
+    return "met" if ok else "NOT met"
+
+
 def checks_text(results: DetectionResults) -> list[str]:
-    """Issue 14's checks, stated with the numbers of the stored records."""
+    """Issue 14's checks, stated with the numbers of the stored records and whether each is met."""
     out = []
     for wind, a in results.summary["false_alarms"].items():
         n = sum(a["counts"].values())
-        target = ("target: none in at least 10 flight hours" if wind == "still"
-                  else "target: at most 1 per flight hour over all channels")
-        out.append(f"{wind}: {n} false alarm(s) in {a['hours']:.3f} flight hours ({a['flights']} flights), "
-                   f"{tables.fmt(a['total_per_hour'], 1.0, 1)} per hour over all channels ({target}).")
+        head = (f"{wind}: {n} false alarm(s) in {a['hours']:.3f} flight hours ({a['flights']} flights), "
+                f"{tables.fmt(a['total_per_hour'], 1.0, 1)} per hour over all channels")
+        if wind == "still":
+            ok = n == 0 and a["hours"] >= STILL_AIR_HOURS
+            short = f", only {a['hours']:.2f} h flown" if n == 0 and not ok else ""
+            out.append(f"{head}; target none in at least {STILL_AIR_HOURS:g} h: {_verdict(ok)}{short}.")
+        else:
+            ok = a["total_per_hour"] is not None and a["total_per_hour"] <= TURBULENCE_RATE
+            out.append(f"{head}; target at most {TURBULENCE_RATE:g} per hour: {_verdict(ok)}.")
     case, channel, limit = HARDOVER_CHECK
     hit, n = detected_within(results.records, case, channel, limit)
     if n:
-        out.append(f"{case}: detected by {channel} within {limit:g} s in {hit} of {n} flights "
-                   f"({hit / n:.0%}; target at least 95 %).")
+        out.append(f"{case}: detected by {channel} within {limit:g} s in {hit} of {n} flights ({hit / n:.0%}); "
+                   f"target at least {HARDOVER_SHARE:.0%}: {_verdict(hit / n >= HARDOVER_SHARE)}.")
     return out
 
 
 def _settings_text(stored: dict[str, Any]) -> str:
-    ident = stored.get("identifier") or {}
-    text = ", ".join(f"{k} = {v}" for k, v in sorted(ident.items())) or "the identifier's defaults"
-    return html.escape(f"controller {stored.get('controller', '?')}; identifier: {text}")
+    from ftfc_fmus.identifier.model import PARAMETERS
+
+    ident = dict(stored.get("identifier") or {})
+    rate = ident.get("false_alarms_per_hour", f"{PARAMETERS['false_alarms_per_hour'].default:g} (default)")
+    text = ", ".join(f"{k} = {v}" for k, v in sorted(ident.items()) if k != "false_alarms_per_hour")
+    return html.escape(f"controller {stored.get('controller', '?')}; identifier: {text or 'defaults'}, "
+                       f"false_alarms_per_hour = {rate}")
 
 
 def section(results: DetectionResults, out: Path) -> str:
