@@ -58,7 +58,7 @@ DATA = __import__("pathlib").Path(__file__).resolve().parent / "data"
 def detection_campaign(fmu_dir, tmp_path_factory):
     """The campaign's detection stage on its own (no other stage run): one 35 s nominal
     flight and one 35 s aileron hardover flight, on two local processes."""
-    from ftfc.study.campaign import Campaign, CampaignSettings, DetectionSettings
+    from ftfc.study.campaign import Campaign, CampaignSettings, DetectionSettings, identifier_parameters
     from ftfc.study.executor import LocalExecutor
 
     out = tmp_path_factory.mktemp("campaign-detection")
@@ -68,6 +68,7 @@ def detection_campaign(fmu_dir, tmp_path_factory):
                                                             cases=("hardover-aileron",)))
     with LocalExecutor(2) as ex:
         campaign = Campaign(out, settings, ex, log=lambda m: None)
+        campaign.identifier = identifier_parameters(2, 0.995)      # as if the monitor study selected it
         campaign.detection_study()
     return out, campaign.state
 
@@ -96,8 +97,12 @@ def test_campaign_detection_stage_writes_a_section_whose_numbers_come_from_the_r
         assert (folder / name).is_file(), name
     records = json.loads((folder / "records.json").read_text())
     assert sorted(r["case"] or "" for r in records) == ["", "hardover-aileron"]
+    # flown with the selected monitor and forgetting factor, the identifier's defaults otherwise
+    # (not the failure scenario's calibration times)
+    flown = json.loads((folder / "summary.json").read_text())["identifier"]
+    assert flown == {"monitor": 2, **{f"lambda_{c}": 0.995 for c in "XYZLMN"}}
     page = write_report(out, state).read_text()
-    assert "<h2>Failure detection</h2>" in page
+    assert "<h2>Failure detection</h2>" in page and "monitor = 2" in page
     assert _row(_expected_alarm_row(records)) in page
     hard = next(r for r in records if r["case"] == "hardover-aileron")
     delay = min(t for ts in hard["resets"].values() for t in ts if t > hard["failure_time"]) - hard["failure_time"]
@@ -133,7 +138,7 @@ def test_ftfc_report_adds_an_existing_detection_folder(detection_campaign, tmp_p
     capsys.readouterr()
 
 
-@pytest.mark.parametrize("make, message", [
+@pytest.mark.parametrize("make, message", ids=["no-folder", "missing-files", "bad-json", "bad-record"], argvalues=[
     (lambda d: None, "no such folder"),
     (lambda d: d.mkdir() or (d / "records.json").write_text("[]"), "missing summary.json, tradeoff.json"),
     (lambda d: d.mkdir() or [(d / n).write_text("{") for n in ("records.json", "summary.json", "tradeoff.json")],

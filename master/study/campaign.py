@@ -340,15 +340,15 @@ class Campaign:
         run_jobs(self.executor, first, on_result=self._on_result)
 
     def detection_study(self) -> None:
-        """Stage 7: the detection study into DIR/detection, flown by PI with the identifier
-        setting the campaign selected (the scenario's identifier parameters, the selected
-        monitor and forgetting factor), on the campaign's executor; then its trade-off."""
+        """Stage 7: the detection study into DIR/detection, flown by PI on the campaign's
+        executor with the monitor and forgetting factor the campaign selected and otherwise
+        the identifier's defaults (not the failure scenario's own identifier parameters: its
+        arming time and the like are set for that flight's timeline); then its trade-off."""
         from .detection import FAILURE_CASES, run_detection_study, study_specs
         from .detection_cli import write_results
 
         ds = self.settings.detection
-        identifier = {**self.scenario_identifier,
-                      **{k.split(".", 1)[1]: v for k, v in self.identifier.items()}}
+        identifier = {k.split(".", 1)[1]: v for k, v in self.identifier.items()}
         cases = ds.cases if ds.cases is not None else tuple(FAILURE_CASES)
         specs = study_specs(ds.flights, ds.per_case, ds.seed, ds.duration, cases, ds.turbulence)
         folder = self.out / "detection"
