@@ -360,7 +360,7 @@ class Campaign:
         if not records:
             raise FtfcError("every flight of the detection stage failed")
         write_results(folder, summary, records, identifier, executor=self.executor)
-        self.state.detection = str(folder)
+        self.state.detection = str(folder.resolve())
         self.log(f"detection study: {len(records)} flights in {folder}")
 
     def _monte_carlo(self, indi: dict[str, Any]) -> list[Job]:
@@ -427,7 +427,7 @@ def run_campaign(out: Path, workers: int | None = None, scheduler: str | None = 
             ex.close()
     state = campaign.state
     if st.detection_dir is not None:
-        state.detection = str(st.detection_dir)
+        state.detection = str(Path(st.detection_dir).resolve())
     state.wall_time = time.perf_counter() - t_start
     write_json(state.to_json(), out / "campaign.json", indent=1)
     if report:

@@ -17,7 +17,7 @@ def _cmd_report(args) -> int:
     state = load_state(out / "campaign.json")
     if args.detection:
         load_detection(args.detection)          # a bad folder: one line, before anything is written
-        state.detection = str(args.detection)
+        state.detection = str(Path(args.detection).resolve())
     path = write_report(out, state)
     if args.detection:
         write_json(state.to_json(), out / "campaign.json", indent=1)
