@@ -84,6 +84,19 @@ def test_rigid_body_conserves_energy_and_angular_momentum():
     assert abs(x[3] - 0.8) > 1e-3  # it really tumbled (Ixz couples p and r)
 
 
+def test_trim_converges_over_the_envelope(model):
+    """Every altitude and airspeed the detection study draws trims (1412.64 m / 90.05 m/s
+    once failed: fsolve stopped at a 2e-15 residual with "not making good progress")."""
+    rng = np.random.default_rng(7)
+    points = [(1412.640321247942, 90.0493146781299), (3727.734202067525, 102.66911625867505)]
+    points += [(float(h), float(V)) for h, V in zip(rng.uniform(1000, 4000, 150), rng.uniform(80, 110, 150))]
+    for h, V in points:
+        t = trim(model, h, V)
+        x = t.state()
+        d = model.derivatives(x, t.de, 0.0, 0.0, t.thrust)
+        assert max(abs(d[0]), abs(d[2]), abs(d[4])) < 1e-9, (h, V)
+
+
 @pytest.mark.parametrize("h, V, words", [
     (2000.0, 40.0, "below stall"),
     (30000.0, 90.0, "outside the model range"),

@@ -11,6 +11,10 @@ from scipy.optimize import fsolve
 from ..common.aircraft import citation
 from .model import AirframeModel, state_from_trim
 
+RESIDUAL_CONVERGED = 1e-12
+"""Largest |udot|, |wdot| [m/s2], |qdot| [rad/s2] accepted as a trim when fsolve reports no
+progress rather than convergence."""
+
 
 class TrimError(ValueError):
     """No valid trim exists; the message gives the numbers."""
@@ -52,7 +56,11 @@ def trim(model: AirframeModel, altitude: float, airspeed: float) -> Trim:
 
     sol, info, ier, msg = fsolve(residual, [0.05, 0.0, 3000.0], full_output=True, xtol=1e-13)
     alpha, de, thrust = (float(v) for v in sol)
-    if ier != 1 or max(abs(v) for v in residual(sol)) > 1e-6:
+    error = max(abs(v) for v in residual(sol))
+    # Converged is judged by the residual: near 3000 N of thrust, xtol 1e-13 asks for more
+    # than double precision gives, and fsolve then stops with "not making good progress"
+    # (ier 5) at a residual of 1e-15 (e.g. 1412.64 m / 90.05 m/s).
+    if error > (1e-6 if ier == 1 else RESIDUAL_CONVERGED):
         reason = " ".join(msg.split())    # scipy's message spans lines; errors are one line
         raise TrimError(f"no trim at {altitude:g} m / {airspeed:g} m/s: solver did not converge ({reason})")
     if alpha > ac.alpha_max:
