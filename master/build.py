@@ -18,8 +18,10 @@ sources, data, pythonfmu version, this file) matches the hash stored inside the 
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
+import os
 import shutil
 import sys
 import tempfile
@@ -118,6 +120,22 @@ def stored_hash(fmu: Path) -> str | None:
         return None
 
 
+@contextlib.contextmanager
+def replaced_atomically(dest: Path):
+    """A unique temporary path beside ``dest`` that replaces ``dest`` in one step when the
+    block succeeds (removed when it fails): processes building at the same time (two ``ftfc
+    run`` after a source change) never write into each other's file or read a half-written one."""
+    fd, name = tempfile.mkstemp(dir=dest.parent, prefix=f".{dest.name}.", suffix=".tmp")
+    os.close(fd)
+    tmp = Path(name)
+    try:
+        yield tmp
+        tmp.chmod(0o644)                  # mkstemp makes it private; a build is for everyone
+        os.replace(tmp, dest)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
 def build_fmu(spec: FmuSpec, out: Path) -> Path:
     """Build one FMU into ``out``; return its path."""
     from pythonfmu import FmuBuilder
@@ -138,15 +156,17 @@ def build_fmu(spec: FmuSpec, out: Path) -> Path:
         info.write_text(json.dumps({"source_hash": digest, "identifier": spec.identifier,
                                     "package": spec.package}))
         sys.path.insert(0, str(stage))
+        fmu = out / f"{spec.identifier}.fmu"
         try:
-            fmu = FmuBuilder.build_FMU(script, dest=out / f"{spec.identifier}.fmu",
-                                       project_files=[pkg, info])
+            built = Path(FmuBuilder.build_FMU(script, dest=stage / "dist" / fmu.name, project_files=[pkg, info]))
+            with replaced_atomically(fmu) as tmp:
+                shutil.copyfile(built, tmp)
         finally:
             sys.path.remove(str(stage))
             for name in [m for m in sys.modules if m == spec.package or m.startswith(spec.package + ".")
                          or m == spec.script_module]:
                 del sys.modules[name]
-    return Path(fmu)
+    return fmu
 
 
 def build_all(out: Path = DEFAULT_OUT, force: bool = False, log=print, verbose: bool = False) -> list[Path]:

@@ -23,7 +23,7 @@ from xml.etree import ElementTree as ET
 from fmpy import read_model_description
 from ftfc_fmus.common.contract import CONNECTIONS, ROLES, WIND_CONNECTIONS
 
-from .build import FMUS
+from .build import FMUS, replaced_atomically
 from .errors import FtfcError
 
 SSD_NS = "http://ssp-standard.org/SSP1/SystemStructureDescription"
@@ -207,13 +207,11 @@ def write_ssp(system: System, path: Path) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     sources = {name: f"resources/{comp.fmu.name}" for name, comp in system.components.items()}
     tree = _ssd_tree(system, sources)
-    tmp = path.with_suffix(".tmp")
-    with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as zf:
+    with replaced_atomically(path) as tmp, zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as zf:
         with zf.open("SystemStructure.ssd", "w") as f:
             tree.write(f, encoding="UTF-8", xml_declaration=True)
         for name, comp in system.components.items():
             zf.write(comp.fmu, sources[name])
-    tmp.replace(path)
     return path
 
 

@@ -1,8 +1,11 @@
 """Build pipeline: incremental builds, unique module names, bundled data, CLI verdicts."""
 
+import stat
 import zipfile
+from concurrent.futures import ProcessPoolExecutor
 
 from ftfc.build import FMUS, build_all, source_hash, stored_hash
+from ftfc.system import read_ssp, write_default_ssp
 
 
 def test_incremental_build_skips_unchanged(tmp_path):
@@ -13,6 +16,18 @@ def test_incremental_build_skips_unchanged(tmp_path):
     assert built and all(m.endswith(": up to date") or "skipped" in m for m in second)
     spec = FMUS[0]
     assert stored_hash(tmp_path / f"{spec.identifier}.fmu") == source_hash(spec)
+
+
+def test_processes_writing_the_same_ssp_at_once_leave_a_whole_archive(fmu_dir, tmp_path):
+    """Two ``ftfc run`` after a source change both write build/citation.ssp; with one fixed
+    temporary name the second failed ("build/citation.tmp: No such file or directory")."""
+    path = tmp_path / "citation.ssp"
+    with ProcessPoolExecutor(2) as pool:
+        done = list(pool.map(write_default_ssp, [fmu_dir] * 8, [path] * 8))
+    assert done == [path] * 8
+    assert set(read_ssp(path, cache_dir=tmp_path / "cache").components) >= {"airframe", "identifier"}
+    assert [p.name for p in tmp_path.iterdir() if p.suffix == ".tmp"] == []
+    assert stat.S_IMODE(path.stat().st_mode) == 0o644
 
 
 def test_every_fmu_bundles_unique_module_names_and_the_data_file(fmu_dir):
