@@ -25,9 +25,10 @@ import math
 from pathlib import Path
 
 from ftfc.build import DEFAULT_OUT, build_all
-from ftfc.study.detection import FAILURE_CASES, ReidentifyFlightJob, run_detection_study, study_specs, summarize
+from ftfc.errors import FtfcError
+from ftfc.study.detection import FAILURE_CASES, reidentify_records, run_detection_study, study_specs, summarize
 from ftfc.study.detection_cli import identifier_settings, tables_markdown, write_results
-from ftfc.study.executor import LocalExecutor, run_jobs
+from ftfc.study.executor import LocalExecutor
 
 
 def check_specs(hours: float, light_hours: float, hardovers: int, per_case: int, duration: float = 120.0):
@@ -38,17 +39,6 @@ def check_specs(hours: float, light_hours: float, hardovers: int, per_case: int,
     specs += study_specs(0, hardovers, seed=2000, duration=duration, cases=("hardover-aileron",))
     others = tuple(c for c in FAILURE_CASES if c != "hardover-aileron")
     return specs + study_specs(0, per_case, seed=52000, duration=duration, cases=others)
-
-
-def offline(out: Path, records: list[dict], settings: dict, executor) -> dict:
-    """The summary of the stored flights re-identified with ``settings``."""
-    jobs = [ReidentifyFlightJob(r["name"], str(out.resolve() / "flights" / f"{r['name']}.npz"), r, settings)
-            for r in records]
-    results = run_jobs(executor, jobs)
-    failed = [r for r in results if not r["ok"]]
-    if failed:
-        raise SystemExit(f"re-identifying {failed[0]['name']} failed: {failed[0]['error']}")
-    return summarize([r["record"] for r in results])
 
 
 def main() -> None:
@@ -71,9 +61,13 @@ def main() -> None:
         write_results(out, summary, records, {}, executor=ex)
         print("defaults, flown; failed flights:", summary["errors"] or "none")
         print(tables_markdown(summary))
-        for s in settings:
+        try:
+            offline = reidentify_records(out, records, settings, ex)
+        except FtfcError as exc:
+            raise SystemExit(str(exc)) from None
+        for s, recs in zip(settings, offline):
             print(f"offline {s}:")
-            print(tables_markdown(offline(out, records, s, ex)))
+            print(tables_markdown(summarize(recs)))
 
 
 if __name__ == "__main__":

@@ -320,22 +320,36 @@ def tradeoff_row(rate: float, records: list[dict[str, Any]]) -> dict[str, Any]:
                           for c, d in s["detection"].items()}}
 
 
-def tradeoff(out: Path | str, records: list[dict[str, Any]], identifier: dict[str, Any],
-             rates: tuple[float, ...] = TRADEOFF_RATES, executor: Any = None) -> list[dict[str, Any]]:
-    """Per target rate ``false_alarms_per_hour``: the stored flights (``out/flights``)
-    re-identified offline (on ``executor`` when given, else in this process), one
-    :func:`tradeoff_row` each. Offline the controller does not see the new resets: the
-    flights are the ones flown."""
+def reidentify_records(out: Path | str, records: list[dict[str, Any]], settings: list[dict[str, Any]],
+                       executor: Any = None) -> list[list[dict[str, Any]]]:
+    """The stored flights of ``records`` (``out/flights``) re-identified offline once per entry
+    of ``settings``, all as one batch of :class:`ReidentifyFlightJob` on ``executor`` when
+    given, else in this process; per entry, the new records in the order of ``records``.
+    Raises FtfcError naming the first flight that failed."""
+    from ..errors import FtfcError
     from .executor import execute_job, run_jobs
 
     flights = Path(out).resolve() / "flights"
-    jobs = [ReidentifyFlightJob(f"{r['name']}@{rate:g}", str(flights / f"{r['name']}.npz"), r,
-                                {**identifier, "false_alarms_per_hour": rate})
-            for rate in rates for r in records]
+    jobs = [ReidentifyFlightJob(f"{r['name']}@{k}", str(flights / f"{r['name']}.npz"), r, s)
+            for k, s in enumerate(settings) for r in records]
     results = run_jobs(executor, jobs) if executor is not None else [execute_job(j) for j in jobs]
     failed = [r for r in results if not r["ok"]]
     if failed:
-        from ..errors import FtfcError
-        raise FtfcError(f"trade-off: re-identifying {failed[0]['name']} failed: {failed[0]['error']}")
+        raise FtfcError(f"re-identifying {failed[0]['name']} failed: {failed[0]['error']}")
     by_name = {r["name"]: r["record"] for r in results}
-    return [tradeoff_row(rate, [by_name[f"{r['name']}@{rate:g}"] for r in records]) for rate in rates]
+    return [[by_name[f"{r['name']}@{k}"] for r in records] for k in range(len(settings))]
+
+
+def tradeoff(out: Path | str, records: list[dict[str, Any]], identifier: dict[str, Any],
+             rates: tuple[float, ...] = TRADEOFF_RATES, executor: Any = None) -> list[dict[str, Any]]:
+    """Per target rate ``false_alarms_per_hour``: the stored flights (``out/flights``)
+    re-identified offline (:func:`reidentify_records`), one :func:`tradeoff_row` each.
+    Offline the controller does not see the new resets: the flights are the ones flown."""
+    from ..errors import FtfcError
+
+    try:
+        per_rate = reidentify_records(out, records, [{**identifier, "false_alarms_per_hour": r} for r in rates],
+                                      executor)
+    except FtfcError as exc:
+        raise FtfcError(f"trade-off: {exc}") from None
+    return [tradeoff_row(rate, recs) for rate, recs in zip(rates, per_rate)]
