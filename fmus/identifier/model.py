@@ -62,6 +62,8 @@ DEFAULT_THRESHOLD_MODE = 1
 """False-alarm-rate thresholds on the normalized innovation (docs/identifier.md)."""
 
 
+# Over 60 lines because it is one table (the parameter declarations, read by the FMU, the
+# settings check and the docs): split, the table would be in pieces.
 def _parameters() -> dict[str, tuple[str, Any, str | None, str]]:
     ac = citation()
     table: dict[str, tuple[str, Any, str | None, str]] = {
@@ -380,34 +382,42 @@ class IdentifierModel(KeepsViews):
         Every result is written in place into the output vector (slices of it, no
         temporaries kept), in as few numpy calls as the logic allows.
         """
-        estimates, innov, metric, threshold, acorr, monitors, metric_source = self._views
+        self._update(t, M, self._weight(qbar))
+        if self.monitor:
+            self._check(t)
+
+    def _update(self, t: float, M: np.ndarray, w: float) -> None:
+        """The sample's RLS update (gated, diffused and weighted by w as the settings say), the
+        published estimates and innovations, and the monitors' statistics."""
+        estimates, innov, _, _, _, monitors, _ = self._views
         rls = self.rls
         if self.gate.on:    # regressors of unexcited axes low-passed (excitation.py); M changed in place
             self.gate.apply(M, 0.0 if self._t_gate is None else t - self._t_gate, rls.W[:, :NPAR, NPAR])
             self._t_gate = t
         if self._process_noise:
             self._diffuse(t)
-        w = self._weight(qbar)
         if w != 1.0:
             M *= w
         if self._normalized:
             e = rls.update_augmented(M, self._residual)[0]
             innov[:] = e if self._a_priori else self._residual
-            if w != 1.0:
-                innov /= w
-            self.monitors.update(self._normalize(t, e), monitors)
+            statistic = self._normalize(t, e)
         else:
             if self._a_priori:
                 innov[:] = rls.update_augmented(M)[0]
             else:
                 rls.update_augmented(M, innov)
-            if w != 1.0:
-                innov /= w
-            self.monitors.update(innov, monitors)
+            statistic = innov               # the monitors see it unweighted, as published
+        if w != 1.0:
+            innov /= w
+        self.monitors.update(statistic, monitors)
         rls.W.take(_EST_W_IDX, out=estimates, mode="clip")   # indices valid: no 'raise' buffering
         self.updates += 1
-        if not self.monitor:
-            return
+
+    def _check(self, t: float) -> None:
+        """The selected monitor's metric against its threshold (calibrated first in mode 0),
+        the channels re-armed after their hold-off, and the resets of those that fire."""
+        _, _, metric, threshold, acorr, _, metric_source = self._views
         if self.monitor == 1:
             np.abs(acorr, metric)
         else:
