@@ -6,7 +6,7 @@ Writes into ``--out``: ``records.json`` (one record per flight, reset times per 
 and ``tradeoff.png`` (median detection delay and detection probability against the measured
 false alarms per flight hour as the target rate ``false_alarms_per_hour`` is varied, the SAME
 stored flights re-identified offline for each rate: the controller does not see the new
-resets, the flights are the ones flown) and a small ``index.html``. The flights and the
+resets, the flights are the ones flown) and ``index.html`` (the report's section). The flights and the
 re-identifications run on local processes (``--workers``) or a Dask cluster (``--scheduler``).
 The campaign report shows the same tables and figure (``ftfc.study.report.detection``).
 """
@@ -33,21 +33,18 @@ def tables_markdown(summary: dict[str, Any]) -> str:
 def write_results(out: Path, summary: dict[str, Any], records: list[dict[str, Any]],
                   identifier: dict[str, Any], executor: Any = None) -> list[dict[str, Any]]:
     """tables.md, tradeoff.json, tradeoff.png and index.html of a flown study in ``out``
-    (the trade-off's re-identifications on ``executor`` when given)."""
-    from .report.figures import tradeoff_figure
-    from .report.page import CSS, html_table
-    from .report.tables import detection_table, false_alarm_table, tradeoff_table
+    (the trade-off's re-identifications on ``executor`` when given); index.html is the
+    campaign report's "Failure detection" section (``report.detection.section``) as a page."""
+    from .report.detection import DetectionResults, section
+    from .report.page import CSS
 
     (out / "tables.md").write_text(tables_markdown(summary))
     rows = tradeoff(out, records, identifier, executor=executor)
     (out / "tradeoff.json").write_text(json.dumps(rows, indent=1))
-    tradeoff_figure(rows, out / "tradeoff.png")
+    body = section(DetectionResults(out, records, summary, summary, rows), out, figure="tradeoff.png")
     (out / "index.html").write_text(
         f"<!doctype html><html><head><meta charset='utf-8'><title>ftfc detection study</title><style>{CSS}</style>"
-        "</head><body><h1>Detection study</h1><h2>False alarms per channel per flight hour</h2>"
-        + html_table(false_alarm_table(summary)) + "<h2>Detection per failure case</h2>"
-        + html_table(detection_table(summary)) + "<h2>Trade-off</h2><img src='tradeoff.png' alt='trade-off'>"
-        + html_table(tradeoff_table(rows)) + "<p>records.json, summary.json, tradeoff.json</p></body></html>")
+        f"</head><body><h1>Detection study</h1>{body}<p>records.json, summary.json, tradeoff.json</p></body></html>")
     return rows
 
 

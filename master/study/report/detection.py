@@ -132,9 +132,9 @@ def _settings_text(stored: dict[str, Any]) -> str:
                        f"false_alarms_per_hour = {rate}")
 
 
-def section(results: DetectionResults, out: Path) -> str:
-    """The section's HTML; draws the trade-off figure into ``out``."""
-    fig = tradeoff_figure(results.tradeoff, Path(out) / FIGURE)
+def section(results: DetectionResults, out: Path, figure: str = FIGURE) -> str:
+    """The section's HTML; draws the trade-off figure into ``out/figure``."""
+    fig = tradeoff_figure(results.tradeoff, Path(out) / figure)
     recs = results.records
     n_fail = sum(1 for r in recs if r["failure_time"] is not None)
     errors = results.stored.get("errors") or {}
