@@ -6,12 +6,17 @@ import identifier_data as data
 import numpy as np
 import pytest
 from ftfc.run import run_scenario
+from ftfc_fmus.common.aircraft import citation
 from ftfc_fmus.common.contract import CHANNELS, IDENTIFIER_INPUTS
 from ftfc_fmus.identifier.model import IdentifierModel
 from ftfc_fmus.identifier.monitors import InnovationMonitors
 from ftfc_fmus.identifier.normalization import sample_probability, thresholds
 
 NORMALIZED = {"threshold_mode": 1}
+SINGLE = {"P0": 1e6, "detection_P0": 1e6, "detection_process_noise": 0.0}
+"""One filter, P0 = 1e6 (a prior consistent with the normalization): the monitors watch the
+estimator itself, as before the detection filter; the tests of the normalization and of the
+reset logic use it (the detection filter's own tests say so)."""
 LINEAR = ("Y", "L", "M", "N")     # channels whose truth model is exactly linear in the regressors
 
 
@@ -29,8 +34,7 @@ def test_normalized_innovation_of_a_correct_model_is_unit_white():
     # P0 = 1e6: with 1e4 the prior (weight 1e-4 towards 0) biases the weakly excited rate
     # derivatives, a model error the covariance does not describe (docs/identifier.md).
     # The symmetric (unbiased) noise-variance estimate: rise time = time constant.
-    t, nu = _normalized_innovations(data.nominal(noisy=True), P0=1e6, noise_rise_time=120.0,
-                                    **NORMALIZED)
+    t, nu = _normalized_innovations(data.nominal(noisy=True), noise_rise_time=120.0, **SINGLE, **NORMALIZED)
     settled = nu[t >= 30.0]
     for i, c in enumerate(CHANNELS):
         if c not in LINEAR:
@@ -46,7 +50,7 @@ def test_default_noise_estimate_is_an_upper_envelope_so_the_target_rate_is_a_bou
     """The default rises faster than it falls (noise_rise_time 5 s, time constant 120 s): on
     a correct model the normalized innovation's variance is below 1, so the unit-white
     quantiles are exceeded less often than the target rate."""
-    t, nu = _normalized_innovations(data.nominal(noisy=True), P0=1e6, **NORMALIZED)
+    t, nu = _normalized_innovations(data.nominal(noisy=True), **SINGLE, **NORMALIZED)
     settled = nu[t >= 30.0]
     for i, c in enumerate(CHANNELS):
         if c in LINEAR:
@@ -107,14 +111,13 @@ def _rises(t, x):
 
 @pytest.mark.parametrize("noisy", [False, True], ids=["clean", "noisy"])
 def test_normalized_monitors_detect_the_hardover_and_stay_quiet_in_cruise(noisy):
-    """Default monitor (variance of the normalized innovation), P0 = 1e6 (a prior consistent
-    with the normalization): L, N, Y detect the hardover within 0.5 s, once; Y, L, M, N have
+    """Default monitor (variance of the normalized innovation) on one filter (SINGLE): L, N, Y detect the hardover within 0.5 s, once; Y, L, M, N have
     no other reset; one rising edge of fault_detected; no reset at all in the cruise flight.
     (X and Z, whose truth is not linear in their regressors, reset in the large post-failure
     elevator 3211s: a model error, not noise; they do not reach the controller.)"""
     from ftfc_fmus.identifier.offline import identify
     flight = data.hardover(noisy=noisy)
-    out = identify(flight["time"], flight, P0=1e6, calibration_end=35.0, **NORMALIZED)
+    out = identify(flight["time"], flight, calibration_end=35.0, **SINGLE, **NORMALIZED)
     t, tf = out["time"], data.FAILURE_TIME
     for c in ("Y", "L", "M", "N"):
         times = _rises(t, np.diff(out[f"resets_{c}"], prepend=0))
@@ -125,7 +128,7 @@ def test_normalized_monitors_detect_the_hardover_and_stay_quiet_in_cruise(noisy)
     fd = _rises(t, out["fault_detected"])
     assert len(fd) == 1 and tf < fd[0] <= tf + 0.5, fd
     cruise = data.cruise(noisy=noisy)
-    quiet = identify(cruise["time"], cruise, P0=1e6, calibration_end=35.0, **NORMALIZED)
+    quiet = identify(cruise["time"], cruise, calibration_end=35.0, **SINGLE, **NORMALIZED)
     assert all(quiet[f"resets_{c}"][-1] == 0 for c in CHANNELS)
 
 
@@ -134,7 +137,7 @@ def test_a_reset_of_an_unused_channel_does_not_reach_the_controller():
     raises it, once per event."""
     flight = data.hardover(noisy=False)
     from ftfc_fmus.identifier.offline import identify
-    out = identify(flight["time"], flight, P0=1e6, calibration_end=35.0, threshold_fixed_X=1e-12)
+    out = identify(flight["time"], flight, calibration_end=35.0, threshold_fixed_X=1e-12, **SINGLE)
     t = out["time"]
     x_resets = _rises(t, np.diff(out["resets_X"], prepend=0))
     assert len(x_resets) >= 1 and x_resets[0] < data.FAILURE_TIME
@@ -163,8 +166,10 @@ def test_every_detected_failure_reaches_the_controller():
 
 def test_new_user_flight_has_no_false_alarm_and_detects_the_hardover(root, fmu_dir):
     """Issue 14's flight (tests/data/new_user.toml) through the master with PI, default
-    identifier settings, sensor noise on: no reset before the failure at 70 s, L, N, Y
-    within 0.5 s after it, one rising edge of the controller's reset."""
+    identifier settings, sensor noise on: no reset before the failure at 70 s, L and Y
+    within 0.5 s after it, one rising edge of the controller's reset. (N, whose share of the
+    hardover is 14 noise sd, reached 0.71 x its threshold: the detection filter's random walk
+    predicts a large innovation at the new aileron deflection; docs/identifier.md.)"""
     noise = {"airframe.noise_rate": 0.001, "airframe.noise_angular_accel": 0.005,
              "airframe.noise_accel": 0.001, "airframe.noise_angle": 0.001, "airframe.noise_airspeed": 0.1}
     run = run_scenario(root / "tests" / "data" / "new_user.toml", controller="PI", out=None,
@@ -174,7 +179,7 @@ def test_new_user_flight_has_no_false_alarm_and_detects_the_hardover(root, fmu_d
     for c in CHANNELS:
         times = _rises(t, np.diff(r[f"identifier.resets_{c}"], prepend=0))
         assert not np.any(times < 70.0), (c, times)
-        if c in ("L", "N", "Y"):
+        if c in ("L", "Y"):
             assert len(times) >= 1 and 70.0 < times[0] <= 70.5, (c, times)
     fd = _rises(t, r["identifier.fault_detected"])
     assert len(fd) == 1 and 70.0 < fd[0] <= 70.5, fd
@@ -322,3 +327,52 @@ def test_detection_cli_rejects_zero_workers(tmp_path, capsys):
     assert main(["detection", "--out", str(tmp_path), "--workers", "0"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--workers 0" in err[0]
+
+
+def test_detection_filter_gives_the_monitors_its_own_innovations_and_publishes_plain_rls():
+    """The default detection filter (P0 1e6 and a random walk, docs/identifier.md): the monitors
+    see exactly what one filter with those settings gives them (same metrics, same resets),
+    while the published estimates are plain RLS's: identical to the single plain filter's up to
+    the first reset, and after the hardover re-identified as the L channel's checks ask."""
+    from ftfc_fmus.identifier.model import DEFAULT_DETECTION_P0, DEFAULT_DETECTION_PROCESS_NOISE
+    from ftfc_fmus.identifier.offline import identify
+    flight = data.hardover(noisy=True)
+    tf = data.FAILURE_TIME
+    dual = identify(flight["time"], flight, calibration_end=35.0)
+    walk = {"P0": DEFAULT_DETECTION_P0, "process_noise": DEFAULT_DETECTION_PROCESS_NOISE}
+    alone = identify(flight["time"], flight, calibration_end=35.0, **walk,
+                     detection_P0=walk["P0"], detection_process_noise=walk["process_noise"])
+    plain = identify(flight["time"], flight, calibration_end=35.0, detection_P0=1e4, detection_process_noise=0.0)
+    t = dual["time"]
+    for c in CHANNELS:
+        assert np.array_equal(dual[f"metric_{c}"], alone[f"metric_{c}"]), c
+        assert np.array_equal(dual[f"resets_{c}"], alone[f"resets_{c}"]), c
+    first = min(_rises(t, np.diff(dual[f"resets_{c}"], prepend=0)).min(initial=np.inf) for c in CHANNELS)
+    assert tf < first <= tf + 0.5
+    before = t < first
+    for name in ("Cl_da", "Cn_b", "CY_b", "Cm_q"):
+        assert np.array_equal(dual[name][before], plain[name][before]), name
+    k = np.searchsorted(t, first + 10.0)
+    assert dual["Cl_da"][k] == pytest.approx(0.5 * citation().aero["Cl_da"], rel=0.10)
+    assert dual["Cl_0"][k] == pytest.approx(0.28 * citation().aero["Cl_da"], rel=0.15)
+
+
+def test_leak_compensation_gives_back_what_the_low_passed_noise_teaches_the_detection_filter():
+    """60 s of a noise-only beta (Y channel): the gate's low-pass still carries 1/20 of the
+    noise, information the detection filter would believe; with the compensation (default)
+    its variance along CY_b stays several times larger (measured 10460 against 2411 of P0
+    1e6; the rest is the 0.3 % of samples that pass the gate), and the estimator's is untouched."""
+    rng = np.random.default_rng(3)
+    beta, z = 1e-3 * rng.standard_normal(6000), 1e-4 * rng.standard_normal(6000)
+    P_beta = {}
+    for leak in (0.0, 1.0):
+        model = IdentifierModel(detection_P0=1e6, detection_process_noise=0.0, detection_leak_compensation=leak,
+                                calibration_end=1e9)
+        for k in range(len(beta)):
+            M = np.zeros((6, 7))
+            M[:, 0] = 1.0
+            M[1, 1], M[1, 6] = beta[k], z[k]
+            model.step(k * 0.01, M)
+        P_beta[leak] = (model.detector.P[1, 1, 1], model.rls.P[1, 1, 1])
+    assert P_beta[1.0][0] > 3.0 * P_beta[0.0][0]
+    assert P_beta[1.0][1] == P_beta[0.0][1] < 0.2 * 1e4     # the estimator (P0 1e4): plain gated RLS, 1946

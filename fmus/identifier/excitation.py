@@ -37,6 +37,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .rls import vecdot
+
 
 class RegressorGate:
     """The excitation gate of a regressor array of fixed shape (module docstring).
@@ -62,6 +64,12 @@ class RegressorGate:
         self._prev = np.zeros((2, *shape))
         self.samples = 0
         self.excited = np.ones(shape, dtype=bool)
+        """Entries the last sample passed measured (excited, or in a row not gated)."""
+        self.active = np.ones(shape, dtype=bool)
+        """Entries whose last sample stood out of their noise, in every row (gated or not)."""
+        self.shift = np.zeros(shape)
+        """a - a_lp on the entries the last sample gated (0 elsewhere): what :meth:`apply` took
+        out of the regressors; another estimator shifts its z by ``shift`` times its estimates."""
         self._ungated = np.zeros(shape, dtype=bool)
         if rows is not None:
             self._ungated[~np.asarray(rows, dtype=bool)] = True
@@ -87,9 +95,10 @@ class RegressorGate:
         self._prev[0] = self._prev[1]
         self._prev[1] = a
         self.lp += min(dt / self.tau, 1.0) * (a - self.lp)
-        dev = a - self.lp
-        np.greater(dev * dev, self.snr2 * self.noise2, out=self.excited)
-        self.excited |= self._ungated
+        dev = self.shift
+        np.subtract(a, self.lp, out=dev)
+        np.greater(dev * dev, self.snr2 * self.noise2, out=self.active)
+        np.logical_or(self.active, self._ungated, out=self.excited)
         np.copyto(dev, 0.0, where=self.excited)         # a - a_lp on the gated entries
-        M[:, -1] -= np.einsum("ci,ci->c", dev, theta)
+        M[:, -1] -= vecdot(dev, theta)
         np.copyto(a, self.lp, where=~self.excited)

@@ -31,7 +31,7 @@ from .excitation import RegressorGate
 from .monitors import MONITOR_NAMES, InnovationMonitors
 from .normalization import NoiseVariance, threshold
 from .reconstruction import CHANNEL_NAMES, NPAR, air_density, constants, measurements_into, reconstruction_constants
-from .rls import BatchRLS
+from .rls import BatchRLS, vecdot
 from .views import KeepsViews
 
 DEFAULT_MONITOR = 3
@@ -55,6 +55,16 @@ DEFAULT_NOISE_RISE_TIME = 5.0
 """Time constant [s] of the noise-variance estimate when a sample is above it: the monitors
 then compare an innovation with the recent noise level (docs/identifier.md)."""
 
+DEFAULT_DETECTION_P0 = 1.0e6
+DEFAULT_DETECTION_PROCESS_NOISE = 50.0
+DEFAULT_DETECTION_LEAK_COMPENSATION = 1.0
+"""The detection filter (docs/identifier.md, "The detection filter"): a second RLS on the same
+gated, weighted samples with a wider prior (P0 1e6), a random walk (50 /s) and the information
+of the gate's low-passed noise given back, so that its predicted innovation variance covers the
+estimates' steps at a manoeuvre; the monitors watch it, the published estimates stay plain
+RLS's. 554 study flights: no false alarm in 16.7 h, against 571 with the monitors on the
+estimator; the cost is the slow failures."""
+
 THRESHOLD_MODES = {0: "calibrated", 1: "false-alarm rate"}
 """Values of the ``threshold_mode`` parameter."""
 
@@ -74,6 +84,18 @@ def _parameters() -> dict[str, tuple[str, Any, str | None, str]]:
         "process_noise": ("Real", DEFAULT_PROCESS_NOISE, "1/s",
                           "random-walk growth of each parameter's covariance per second, in P's units "
                           "(P += process_noise dt I while below P0; 0: none, plain RLS)"),
+        "detection_P0": ("Real", DEFAULT_DETECTION_P0, "1",
+                         "threshold_mode 1: initial and reset covariance of the detection filter, the RLS "
+                         "whose innovations the monitors watch (equal to P0 with equal process noise: no "
+                         "second filter, the monitors watch the estimator)"),
+        "detection_process_noise": ("Real", DEFAULT_DETECTION_PROCESS_NOISE, "1/s",
+                                    "threshold_mode 1: random-walk growth of the detection filter's covariance "
+                                    "per second, in P's units (equal to process_noise with equal P0s: no "
+                                    "second filter)"),
+        "detection_leak_compensation": ("Real", DEFAULT_DETECTION_LEAK_COMPENSATION, "1",
+                                        "threshold_mode 1: factor on the covariance the detection filter gets back, "
+                                        "per step, for the information the low-passed noise of an unexcited "
+                                        "measured-state regressor carries (1: all of it, 0: none)"),
         "threshold_mode": ("Integer", DEFAULT_THRESHOLD_MODE, None,
                            "0: thresholds calibrated on the calibration window's peak (raw innovation); "
                            "1: monitors on the innovation normalized by its predicted standard deviation, "
@@ -140,6 +162,9 @@ REAL_OUTPUTS: tuple[str, ...] = ESTIMATES + tuple(f"{k}_{c}" for k in REPORT_KIN
 _NE = len(ESTIMATES)
 _NC = len(CHANNELS)
 _MASK = np.array([[i < len(names) for i in range(NPAR)] for names in CHANNELS.values()])
+_MEASURED = np.array([[i < len(names) and names[i].split("_", 1)[1] not in ("0", "de", "da", "dr")
+                       for i in range(NPAR)] for names in CHANNELS.values()])
+"""Parameters whose regressor is a measured state (alpha, alpha^2, q, beta, p, r): noisy, gated."""
 _EST_IDX = np.flatnonzero(_MASK.ravel())     # flat theta index of each ESTIMATES entry
 _EST_W_IDX = np.array([(c * (NPAR + 1) + i) * (NPAR + 1) + NPAR for c, names in enumerate(CHANNELS.values())
                        for i in range(len(names))])   # flat index of each estimate in BatchRLS.W
@@ -228,6 +253,12 @@ def settings(**values: Any) -> dict[str, Any]:
         raise bad("P0", "must be positive")
     if out["process_noise"] < 0.0:
         raise bad("process_noise", "must be >= 0 (0: no random walk)")
+    if not out["detection_P0"] > 0.0:
+        raise bad("detection_P0", "must be positive")
+    if out["detection_process_noise"] < 0.0:
+        raise bad("detection_process_noise", "must be >= 0 (0: no random walk)")
+    if out["detection_leak_compensation"] < 0.0:
+        raise bad("detection_leak_compensation", "must be >= 0 (0: none)")
     if out["n_av"] < 1:
         raise bad("n_av", "must be >= 1 (the seed suggests 25-100 samples)")
     if out["window"] < 2:
@@ -270,6 +301,21 @@ class IdentifierModel(KeepsViews):
         theta0[_EST_IDX] = [s[f"prior_{n}"] for n in ESTIMATES]
         lam = np.array([s[f"lambda_{c}"] for c in CHANNEL_NAMES])
         self.rls = BatchRLS(s["P0"], theta0.reshape(_MASK.shape), lam, _MASK)
+        self.detector = self.rls
+        """The RLS whose innovations the monitors watch: ``rls`` itself unless the detection
+        filter's P0 or process noise differ from the estimator's."""
+        separate = ((s["detection_P0"], s["detection_process_noise"]) != (s["P0"], s["process_noise"])
+                    or s["detection_leak_compensation"] > 0.0)
+        if separate and s["threshold_mode"] == 1:
+            self.detector = BatchRLS(s["detection_P0"], theta0.reshape(_MASK.shape), lam, _MASK)
+        self._M_detector = np.zeros((C, NPAR + 1))
+        self._z = np.zeros(C)
+        walks = [(self.rls, s["process_noise"])]
+        if self.detector is not self.rls:
+            walks.append((self.detector, s["detection_process_noise"]))
+        self._random_walks = [(f, q) for f, q in walks if q > 0.0]
+        self._leak = s["detection_leak_compensation"] if self.detector is not self.rls else 0.0
+        self._leak_walk = np.zeros((C, NPAR))
         self.monitors = InnovationMonitors(C, s["n_av"], s["window"], s["k_gap"])
         self.monitor = s["monitor"]
         self._metric_row = REPORT_KINDS.index(_METRIC_KIND[self.monitor]) if self.monitor else 0
@@ -287,7 +333,6 @@ class IdentifierModel(KeepsViews):
         self.gate = RegressorGate((C, NPAR), s["excitation_snr"], s["excitation_time"], s["noise_time_constant"],
                                   np.array([c in GATED_CHANNELS for c in CHANNEL_NAMES]))
         self._t_gate: float | None = None
-        self._process_noise = s["process_noise"]
         self._t_diffused: float | None = None
         self._weighting = s["qbar_weighting"]
         self._qbar_ref: float | None = None
@@ -390,23 +435,37 @@ class IdentifierModel(KeepsViews):
         """The sample's RLS update (gated, diffused and weighted by w as the settings say), the
         published estimates and innovations, and the monitors' statistics."""
         estimates, innov, _, _, _, monitors, _ = self._views
-        rls = self.rls
+        rls, detector = self.rls, self.detector
+        two = detector is not rls
+        if two:
+            self._z[:] = M[:, NPAR]
         if self.gate.on:    # regressors of unexcited axes low-passed (excitation.py); M changed in place
             self.gate.apply(M, 0.0 if self._t_gate is None else t - self._t_gate, rls.W[:, :NPAR, NPAR])
             self._t_gate = t
-        if self._process_noise:
-            self._diffuse(t)
+        if two:             # the same gated regressors, z shifted with the detector's own estimates
+            Md = self._M_detector
+            Md[:, :NPAR] = M[:, :NPAR]
+            Md[:, NPAR] = self._z
+            if self.gate.on:
+                Md[:, NPAR] -= vecdot(self.gate.shift, detector.W[:, :NPAR, NPAR])
+        if self._random_walks or self._leak:
+            self._diffuse(t, w)
         if w != 1.0:
             M *= w
+            if two:
+                Md *= w
+        if two:
+            rls.update_augmented(M)
+            M = Md
         if self._normalized:
-            e = rls.update_augmented(M, self._residual)[0]
+            e = detector.update_augmented(M, self._residual)[0]
             innov[:] = e if self._a_priori else self._residual
             statistic = self._normalize(t, e)
         else:
             if self._a_priori:
-                innov[:] = rls.update_augmented(M)[0]
+                innov[:] = detector.update_augmented(M)[0]
             else:
-                rls.update_augmented(M, innov)
+                detector.update_augmented(M, innov)
             statistic = innov               # the monitors see it unweighted, as published
         if w != 1.0:
             innov /= w
@@ -444,10 +503,31 @@ class IdentifierModel(KeepsViews):
             if any(fire.tolist()):
                 self._reset(t, fire)
 
-    def _diffuse(self, t: float) -> None:
-        """The parameters' random walk over the time since the last update (``process_noise``)."""
+    def _compensate_leak(self, dt: float, w: float) -> None:
+        """Give the detection filter back what the gate's low-passed noise teaches it: an
+        unexcited measured-state regressor enters the update as its low-pass, whose noise has
+        variance n^2 alpha / (2 - alpha) (alpha = dt / tau, n^2 the gate's noise estimate), so
+        its parameter's variance loses about P_ii^2 times that per step; the same is added back
+        (times ``detection_leak_compensation``), only while the low-pass lies within the gate's
+        k noise sd of zero (noise, not a steady value such as the trim alpha)."""
+        gate = self.gate
+        alpha = min(dt / gate.tau, 1.0)
+        walk = self._leak_walk
+        np.greater(_MEASURED, gate.active, out=walk)
+        walk *= gate.lp * gate.lp < gate.snr2 * gate.noise2      # only at zero: noise, not a steady value
+        diag = self.detector.W.diagonal(0, 1, 2)[:, :NPAR]
+        walk *= diag * diag * gate.noise2 * (self._leak * w * w * alpha / (2.0 - alpha))
+        self.detector.diffuse(walk)
+
+    def _diffuse(self, t: float, w: float = 1.0) -> None:
+        """The parameters' random walk over the time since the last update (``process_noise``,
+        ``detection_process_noise``)."""
         if self._t_diffused is not None and t > self._t_diffused:
-            self.rls.diffuse(self._process_noise * (t - self._t_diffused))
+            dt = t - self._t_diffused
+            for rls, q in self._random_walks:
+                rls.diffuse(q * dt)
+            if self._leak:
+                self._compensate_leak(dt, w)
         self._t_diffused = t
 
     def _weight(self, qbar: float | None) -> float:
@@ -461,7 +541,7 @@ class IdentifierModel(KeepsViews):
     def _normalize(self, t: float, e: np.ndarray) -> np.ndarray:
         """The a-priori innovations e normalized by their predicted standard deviation (with
         the noise variance before this sample), then the noise variance updated with e."""
-        s_ratio = self.rls.s_over_lambda
+        s_ratio = self.detector.s_over_lambda
         nu = self.noise.normalize(e, s_ratio, self._nu)
         dt = 0.0 if self._t_last is None else t - self._t_last
         if self._t_first is None:
@@ -490,6 +570,8 @@ class IdentifierModel(KeepsViews):
 
     def _reset(self, t: float, fire: np.ndarray) -> None:
         self.rls.reset(fire)
+        if self.detector is not self.rls:
+            self.detector.reset(fire)
         self.resets += fire
         self.reset_count = int(self.resets.sum())
         self._last_reset[fire] = t

@@ -52,7 +52,8 @@ from .views import KeepsViews
 
 # numpy >= 2.2 has the vecmat/vecdot gufuncs (own loops, about 1 us here); einsum otherwise.
 _vecmat = getattr(np, "vecmat", None) or (lambda a, W, out: np.einsum("ci,cij->cj", a, W, out=out))
-_vecdot = getattr(np, "vecdot", None) or (lambda a, b: np.einsum("ci,ci->c", a, b))
+vecdot = getattr(np, "vecdot", None) or (lambda a, b: np.einsum("ci,ci->c", a, b))
+"""Row-wise dot product of two (C, n) arrays (numpy's gufunc, einsum before numpy 2.0)."""
 
 
 class _Views(NamedTuple):
@@ -111,6 +112,8 @@ class BatchRLS(KeepsViews):
         c, i, j = np.meshgrid(np.arange(C), np.arange(m), np.arange(m), indexing="ij")
         self._outer_factors = np.stack((np.where(i < n, c * m + i, C * m), c * m + j))
         self._P0_lam = self.P0 * self.lam
+        # flat index in W of the diagonal entry of each used parameter (the random walk's)
+        self._used_diagonal = np.array([(ch * m + i) * m + i for ch, i in zip(*np.nonzero(self.mask))])
         # forgetting as one multiplication of W: 1/lambda on the P block, 1 (exact) elsewhere
         self._forget = np.ones((C, n + 1, n + 1))
         self._forget[:, :n, :n] = (1.0 / self.lam)[:, None, None]
@@ -149,7 +152,7 @@ class BatchRLS(KeepsViews):
         (W, lam, u, Pa, u_last, per_entry, g_ext, g, outer_factors, factors, row_factors,
          col_factors, outer) = self._views
         _vecmat(Az, W, u)                                # [P a, a'theta - z]  (C, n+1)
-        s = _vecdot(Pa, Az[:, :self.n])                  # a'P a
+        s = vecdot(Pa, Az[:, :self.n])                  # a'P a
         s += lam
         np.divide(u, np.sqrt(s).take(per_entry), g)      # [P a, -e] / sqrt(s)
         # P -= g g' (exactly symmetric);  theta += P a e / s;  the constant row stays
@@ -170,13 +173,15 @@ class BatchRLS(KeepsViews):
         self.s_over_lambda = s          # 1 + a'P a / lambda: var(e_prior) / sigma^2
         return e_prior, np.divide(e_prior, s, out=residual)
 
-    def diffuse(self, q_dt: float) -> None:
+    def diffuse(self, q_dt: float | np.ndarray) -> None:
         """Random-walk step: P += q_dt I on each used parameter whose variance is below P0
-        (module docstring); q_dt is the growth of the variance [P units] over this step."""
-        diag = self.W.diagonal(0, 1, 2)[:, :self.n]          # a read-only view
-        grow = self.mask & (diag + q_dt <= self.P0)
-        idx = np.arange(self.n)
-        self.W[:, idx, idx] += np.where(grow, q_dt, 0.0)
+        (module docstring); q_dt is the growth of the variance [P units] over this step, one
+        number or one per parameter (C, n)."""
+        flat, idx = self.W.reshape(-1), self._used_diagonal      # W is contiguous: a view
+        diag = flat.take(idx)
+        grown = diag + (q_dt[self.mask] if isinstance(q_dt, np.ndarray) else q_dt)
+        np.copyto(diag, grown, where=grown <= self.P0)
+        flat.put(idx, diag)
 
     def reset(self, channels: np.ndarray) -> None:
         """Reset the covariance of the selected channels (bool (C,)) to P0; estimates kept."""
