@@ -112,7 +112,8 @@ def _rises(t, x):
 @pytest.mark.parametrize("noisy", [False, True], ids=["clean", "noisy"])
 def test_normalized_monitors_detect_the_hardover_and_stay_quiet_in_cruise(noisy):
     """Default monitor (variance of the normalized innovation) on one filter (SINGLE): L, N, Y
-    detect the hardover within 0.5 s, once; Y, L, M, N have no other reset; one rising edge of fault_detected; no reset at all in the cruise flight.
+    detect the hardover within 0.5 s, once; Y, L, M, N have no other reset; one rising edge
+    of fault_detected; no reset at all in the cruise flight.
     (X and Z, whose truth is not linear in their regressors, reset in the large post-failure
     elevator 3211s: a model error, not noise; they do not reach the controller.)"""
     from ftfc_fmus.identifier.offline import identify
