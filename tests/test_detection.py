@@ -374,6 +374,7 @@ def test_leak_compensation_gives_back_what_the_low_passed_noise_teaches_the_dete
             M[:, 0] = 1.0
             M[1, 1], M[1, 6] = beta[k], z[k]
             model.step(k * 0.01, M)
-        P_beta[leak] = (model.detector.P[1, 1, 1], model.rls.P[1, 1, 1])
+        P = model.rls.P                   # rows 0-5 the estimator, 6-11 the detection filter
+        P_beta[leak] = (P[len(CHANNELS) + 1, 1, 1], P[1, 1, 1])
     assert P_beta[1.0][0] > 3.0 * P_beta[0.0][0]
     assert P_beta[1.0][1] == P_beta[0.0][1] < 0.2 * 1e4     # the estimator (P0 1e4): plain gated RLS, 1946

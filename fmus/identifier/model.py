@@ -5,10 +5,13 @@
 
 1. coefficient reconstruction and regressors (``reconstruction.measurements``), skipped
    (nothing changes) while V < V_min or an input is not finite;
-2. one RLS update of the six channels X, Y, Z, L, M, N as a batch (``rls.BatchRLS``);
+2. one RLS update of the six channels X, Y, Z, L, M, N as a batch (``rls.BatchRLS``), in
+   two filters on the same samples: the estimator (published estimates, plain RLS) and, in
+   threshold_mode 1 with its own settings, the detection filter (random walk, the gate's
+   noise information given back), whose innovations the monitors watch;
 3. the innovation of each channel pushed into the three monitors (``monitors``);
 4. threshold calibration inside the calibration window; after it, a channel whose selected
-   metric exceeds its threshold gets its covariance reset to P0 (estimates kept), once per
+   metric exceeds its threshold gets its covariance reset (in both filters; estimates kept), once per
    event: after a reset the channel is re-armed only when the hold-off time has passed AND
    its metric has come back below the threshold.
 
@@ -46,10 +49,9 @@ manoeuvre-correlated model error, and withholding the unexcited alpha informatio
 error into the arming time (Z reset at 30.01 s on tests/data/new_user.toml with the gate)."""
 
 DEFAULT_PROCESS_NOISE = 0.0
-"""Random-walk growth of P per second (P units), off by default: 30 /s cuts the study's false
-alarms from 22.6 to 3.1 per hour (with the 5 s rise time) but leaves Cl_da 8 % off on the
-open-loop identification flight (plain RLS: within 5 %); docs/identifier.md, "Random-walk
-parameters"."""
+"""Random-walk growth of the estimator's P per second (P units): off, plain RLS. A walk (30 /s)
+silences the monitors but leaves Cl_da 8 % off on the open-loop identification flight (plain
+RLS: within 5 %), so it lives in the detection filter instead (``detection_process_noise``)."""
 
 DEFAULT_NOISE_RISE_TIME = 5.0
 """Time constant [s] of the noise-variance estimate when a sample is above it: the monitors
@@ -296,26 +298,29 @@ class IdentifierModel(KeepsViews):
         self.constants = constants(s["mass"])
         self._reconstruction = reconstruction_constants(self.constants)
         C = len(CHANNEL_NAMES)
-        self._M = np.zeros((C, NPAR + 1))     # [A | z] of the current sample (measurements_into)
         theta0 = np.zeros(_MASK.size)
         theta0[_EST_IDX] = [s[f"prior_{n}"] for n in ESTIMATES]
         lam = np.array([s[f"lambda_{c}"] for c in CHANNEL_NAMES])
-        self.rls = BatchRLS(s["P0"], theta0.reshape(_MASK.shape), lam, _MASK)
-        self.detector = self.rls
-        """The RLS whose innovations the monitors watch: ``rls`` itself unless the detection
-        filter's P0 or process noise differ from the estimator's."""
         separate = ((s["detection_P0"], s["detection_process_noise"]) != (s["P0"], s["process_noise"])
                     or s["detection_leak_compensation"] > 0.0)
-        if separate and s["threshold_mode"] == 1:
-            self.detector = BatchRLS(s["detection_P0"], theta0.reshape(_MASK.shape), lam, _MASK)
-        self._M_detector = np.zeros((C, NPAR + 1))
+        self.two_filters = separate and s["threshold_mode"] == 1
+        """Whether the monitors watch a detection filter of their own (rows C..2C-1 of ``rls``)
+        instead of the estimator (rows 0..C-1)."""
+        k = 2 if self.two_filters else 1
+        P0 = np.repeat([s["P0"], s["detection_P0"]][:k], C)
+        self.rls = BatchRLS(P0, np.tile(theta0.reshape(_MASK.shape), (k, 1)), np.tile(lam, k), np.tile(_MASK, (k, 1)))
+        """Estimator and detection filter as one batch: the second filter costs a few elementwise
+        operations on twice the rows, not a second update."""
+        self._M2 = np.zeros((k * C, NPAR + 1))
+        self._det = slice(C, 2 * C) if self.two_filters else slice(0, C)
         self._z = np.zeros(C)
-        walks = [(self.rls, s["process_noise"])]
-        if self.detector is not self.rls:
-            walks.append((self.detector, s["detection_process_noise"]))
-        self._random_walks = [(f, q) for f, q in walks if q > 0.0]
-        self._leak = s["detection_leak_compensation"] if self.detector is not self.rls else 0.0
-        self._leak_walk = np.zeros((C, NPAR))
+        rates = np.repeat([s["process_noise"], s["detection_process_noise"]][:k], C)
+        self._walk_rate = rates[:, None] * np.tile(_MASK, (k, 1))
+        self._walking = bool(rates.any())
+        self._leak = s["detection_leak_compensation"] if self.two_filters else 0.0
+        self._walk = np.zeros((k * C, NPAR))
+        self._leak_walk = np.zeros((k * C, NPAR))      # estimator rows stay 0
+        self._residual2 = np.zeros(k * C)
         self.monitors = InnovationMonitors(C, s["n_av"], s["window"], s["k_gap"])
         self.monitor = s["monitor"]
         self._metric_row = REPORT_KINDS.index(_METRIC_KIND[self.monitor]) if self.monitor else 0
@@ -336,7 +341,6 @@ class IdentifierModel(KeepsViews):
         self._t_diffused: float | None = None
         self._weighting = s["qbar_weighting"]
         self._qbar_ref: float | None = None
-        self._residual = np.zeros(C)
         self._nu = np.zeros(C)
         self._t_first = self._t_last = None
         self._control = np.array([c in CONTROL_CHANNELS for c in CHANNEL_NAMES])
@@ -361,6 +365,7 @@ class IdentifierModel(KeepsViews):
         self._make_views()
 
     def _make_views(self) -> None:
+        self._M = self._M2[:_NC]              # [A | z] of the current sample (measurements_into)
         out = self._out
         self._views = _Views(out[_ESTIMATES], out[_INNOV], out[_METRIC], out[_THRESHOLD], out[_ACORR],
                              out[_MONITORS].reshape(3, _NC), out[_report_row(_METRIC_KIND.get(self.monitor, "acorr"))])
@@ -421,7 +426,8 @@ class IdentifierModel(KeepsViews):
 
     def step(self, t: float, M: np.ndarray, qbar: float | None = None) -> None:
         """One RLS, monitor and reset update at time t [s] with the padded regressors and
-        measured coefficients M (6, 7) of ``reconstruction.measurements`` (changed in place)
+        measured coefficients M (6, 7) of ``reconstruction.measurements`` (changed in place
+        when it is the model's own array, the one ``step_signals`` fills; else copied)
         and the dynamic pressure qbar [Pa] (for ``qbar_weighting``; None: weight 1).
 
         Every result is written in place into the output vector (slices of it, no
@@ -435,37 +441,35 @@ class IdentifierModel(KeepsViews):
         """The sample's RLS update (gated, diffused and weighted by w as the settings say), the
         published estimates and innovations, and the monitors' statistics."""
         estimates, innov, _, _, _, monitors, _ = self._views
-        rls, detector = self.rls, self.detector
-        two = detector is not rls
+        rls, two, C = self.rls, self.two_filters, _NC
+        M2 = self._M2
+        if M is not self._M:
+            M2[:C] = M
         if two:
-            self._z[:] = M[:, NPAR]
-        if self.gate.on:    # regressors of unexcited axes low-passed (excitation.py); M changed in place
-            self.gate.apply(M, 0.0 if self._t_gate is None else t - self._t_gate, rls.W[:, :NPAR, NPAR])
+            self._z[:] = M2[:C, NPAR]
+        if self.gate.on:    # regressors of unexcited axes low-passed (excitation.py); changed in place
+            self.gate.apply(self._M, 0.0 if self._t_gate is None else t - self._t_gate, rls.W[:C, :NPAR, NPAR])
             self._t_gate = t
         if two:             # the same gated regressors, z shifted with the detector's own estimates
-            Md = self._M_detector
-            Md[:, :NPAR] = M[:, :NPAR]
-            Md[:, NPAR] = self._z
+            M2[C:, :NPAR] = M2[:C, :NPAR]
             if self.gate.on:
-                Md[:, NPAR] -= vecdot(self.gate.shift, detector.W[:, :NPAR, NPAR])
-        if self._random_walks or self._leak:
+                np.subtract(self._z, vecdot(self.gate.shift, rls.W[C:, :NPAR, NPAR]), out=M2[C:, NPAR])
+            else:
+                M2[C:, NPAR] = self._z
+        if self._walking or self._leak:
             self._diffuse(t, w)
         if w != 1.0:
-            M *= w
-            if two:
-                Md *= w
-        if two:
-            rls.update_augmented(M)
-            M = Md
+            M2 *= w
+        det = self._det
         if self._normalized:
-            e = detector.update_augmented(M, self._residual)[0]
-            innov[:] = e if self._a_priori else self._residual
+            e = rls.update_augmented(M2, self._residual2)[0][det]
+            innov[:] = e if self._a_priori else self._residual2[det]
             statistic = self._normalize(t, e)
         else:
             if self._a_priori:
-                innov[:] = detector.update_augmented(M)[0]
+                innov[:] = rls.update_augmented(M2)[0]
             else:
-                detector.update_augmented(M, innov)
+                rls.update_augmented(M2, innov)
             statistic = innov               # the monitors see it unweighted, as published
         if w != 1.0:
             innov /= w
@@ -508,24 +512,26 @@ class IdentifierModel(KeepsViews):
         unexcited measured-state regressor enters the update as its low-pass, whose noise has
         variance n^2 alpha / (2 - alpha) (alpha = dt / tau, n^2 the gate's noise estimate), so
         its parameter's variance loses about P_ii^2 times that per step; the same is added back
-        (times ``detection_leak_compensation``), only while the low-pass lies within the gate's
-        k noise sd of zero (noise, not a steady value such as the trim alpha)."""
+        (times ``detection_leak_compensation``) on the detector's rows, only while the low-pass
+        lies within the gate's k noise sd of zero (noise, not a steady value such as the trim
+        alpha)."""
         gate = self.gate
         alpha = min(dt / gate.tau, 1.0)
-        walk = self._leak_walk
-        np.greater(_MEASURED, gate.active, out=walk)
-        walk *= gate.lp * gate.lp < gate.snr2 * gate.noise2      # only at zero: noise, not a steady value
-        diag = self.detector.W.diagonal(0, 1, 2)[:, :NPAR]
-        walk *= diag * diag * gate.noise2 * (self._leak * w * w * alpha / (2.0 - alpha))
-        self.detector.diffuse(walk)
+        leak = np.greater(_MEASURED, gate.active)
+        leak &= gate.lp * gate.lp < gate.snr2 * gate.noise2      # only at zero: noise, not a steady value
+        diag = self.rls.W.diagonal(0, 1, 2)[_NC:, :NPAR]
+        walk = self._leak_walk[_NC:]
+        np.multiply(leak, diag * diag * gate.noise2 * (self._leak * w * w * alpha / (2.0 - alpha)), out=walk)
+        self.rls.diffuse(self._leak_walk)
 
     def _diffuse(self, t: float, w: float = 1.0) -> None:
         """The parameters' random walk over the time since the last update (``process_noise``,
-        ``detection_process_noise``)."""
+        ``detection_process_noise``), then the leak compensation (``_compensate_leak``)."""
         if self._t_diffused is not None and t > self._t_diffused:
             dt = t - self._t_diffused
-            for rls, q in self._random_walks:
-                rls.diffuse(q * dt)
+            if self._walking:
+                np.multiply(self._walk_rate, dt, out=self._walk)
+                self.rls.diffuse(self._walk)
             if self._leak:
                 self._compensate_leak(dt, w)
         self._t_diffused = t
@@ -541,7 +547,7 @@ class IdentifierModel(KeepsViews):
     def _normalize(self, t: float, e: np.ndarray) -> np.ndarray:
         """The a-priori innovations e normalized by their predicted standard deviation (with
         the noise variance before this sample), then the noise variance updated with e."""
-        s_ratio = self.detector.s_over_lambda
+        s_ratio = self.rls.s_over_lambda[self._det]
         nu = self.noise.normalize(e, s_ratio, self._nu)
         dt = 0.0 if self._t_last is None else t - self._t_last
         if self._t_first is None:
@@ -569,9 +575,7 @@ class IdentifierModel(KeepsViews):
         self._views.threshold[:] = auto if self._all_auto else np.where(self._auto, auto, self._given)
 
     def _reset(self, t: float, fire: np.ndarray) -> None:
-        self.rls.reset(fire)
-        if self.detector is not self.rls:
-            self.detector.reset(fire)
+        self.rls.reset(np.tile(fire, 2) if self.two_filters else fire)
         self.resets += fire
         self.reset_count = int(self.resets.sum())
         self._last_reset[fire] = t

@@ -78,7 +78,8 @@ class _Views(NamedTuple):
 class BatchRLS(KeepsViews):
     """C recursive least-squares estimators with n parameters each, updated in one batch.
 
-    ``P0`` is the initial covariance scale (P = P0 I on the used parameters), ``theta0`` the
+    ``P0`` is the initial covariance scale (P = P0 I on the used parameters; one number or one
+    per channel), ``theta0`` the
     initial estimates (C, n), ``lam`` the forgetting factors (C,) in (0, 1], ``mask`` (C, n)
     marks the parameters a channel actually has (False: zero padding).
 
@@ -86,15 +87,16 @@ class BatchRLS(KeepsViews):
     makes one batched product [a, z]' W give [P a, a' theta - z] directly.
     """
 
-    def __init__(self, P0: float, theta0: np.ndarray, lam: np.ndarray, mask: np.ndarray) -> None:
+    def __init__(self, P0: float | np.ndarray, theta0: np.ndarray, lam: np.ndarray, mask: np.ndarray) -> None:
         theta0 = np.asarray(theta0, dtype=float)
         C, n = theta0.shape
         self.n = n
-        self.P0 = float(P0)
+        self.P0 = np.broadcast_to(np.asarray(P0, dtype=float), (C,)).copy()
+        """Initial and reset covariance scale per channel (C,)."""
         self.mask = np.asarray(mask, dtype=bool).copy()
         self.lam = np.asarray(lam, dtype=float).reshape(C).copy()
         self.forgetting = bool(np.any(self.lam != 1.0))
-        self._P_init = self.P0 * np.einsum("ci,ij->cij", self.mask.astype(float), np.eye(n))
+        self._P_init = self.P0[:, None, None] * np.einsum("ci,ij->cij", self.mask.astype(float), np.eye(n))
         self.W = np.zeros((C, n + 1, n + 1))
         self.W[:, :n, :n] = self._P_init
         self.W[:, :n, n] = np.where(self.mask, theta0, 0.0)
@@ -114,6 +116,7 @@ class BatchRLS(KeepsViews):
         self._P0_lam = self.P0 * self.lam
         # flat index in W of the diagonal entry of each used parameter (the random walk's)
         self._used_diagonal = np.array([(ch * m + i) * m + i for ch, i in zip(*np.nonzero(self.mask))])
+        self._P0_used = self.P0[np.nonzero(self.mask)[0]]        # the random walk's bound per entry
         # forgetting as one multiplication of W: 1/lambda on the P block, 1 (exact) elsewhere
         self._forget = np.ones((C, n + 1, n + 1))
         self._forget[:, :n, :n] = (1.0 / self.lam)[:, None, None]
@@ -180,7 +183,7 @@ class BatchRLS(KeepsViews):
         flat, idx = self.W.reshape(-1), self._used_diagonal      # W is contiguous: a view
         diag = flat.take(idx)
         grown = diag + (q_dt[self.mask] if isinstance(q_dt, np.ndarray) else q_dt)
-        np.copyto(diag, grown, where=grown <= self.P0)
+        np.copyto(diag, grown, where=grown <= self._P0_used)
         flat.put(idx, diag)
 
     def reset(self, channels: np.ndarray) -> None:
