@@ -180,7 +180,9 @@ def test_monitor_parameters_are_validated():
                                          ("n_av", 0), ("monitor", 4), ("monitor", -1), ("P0", 0.0),
                                          ("k_gap", 50), ("window", 1), ("reset_holdoff", -1.0),
                                          ("calibration_end", 1.0), ("mass", 0.0), ("P0", math.nan),
-                                         ("deflection_delay", -1), ("threshold_factor", 0.0)])
+                                         ("deflection_delay", -1), ("threshold_factor", 0.0),
+                                         ("detection_P0", 0.0), ("detection_process_noise", -1.0),
+                                         ("detection_leak_compensation", -0.5)])
 def test_bad_settings_name_the_parameter(name, value):
     with pytest.raises(SettingsError, match=name):
         settings(**{name: value})

@@ -207,14 +207,19 @@ class SettingsError(ValueError):
 
 
 def _check_threshold_mode(out: dict[str, Any], bad) -> None:
-    """The settings of the false-alarm-rate thresholds (``bad(name, rule)`` makes the error)."""
+    """The settings of the false-alarm-rate thresholds and the detection filter (``bad(name,
+    rule)`` makes the error)."""
     if out["threshold_mode"] not in THRESHOLD_MODES:
         raise bad("threshold_mode", "unknown mode (0 calibrated, 1 false-alarm rate)")
     if out["excitation_snr"] < 0.0:
         raise bad("excitation_snr", "must be >= 0 (0: no excitation gate)")
-    for name in ("false_alarms_per_hour", "noise_time_constant", "noise_rise_time", "excitation_time"):
+    for name in ("false_alarms_per_hour", "noise_time_constant", "noise_rise_time", "excitation_time",
+                 "detection_P0"):
         if not out[name] > 0.0:
             raise bad(name, "must be positive")
+    for name in ("detection_process_noise", "detection_leak_compensation"):
+        if out[name] < 0.0:
+            raise bad(name, "must be >= 0 (0: none)")
 
 
 def settings(**values: Any) -> dict[str, Any]:
@@ -255,12 +260,6 @@ def settings(**values: Any) -> dict[str, Any]:
         raise bad("P0", "must be positive")
     if out["process_noise"] < 0.0:
         raise bad("process_noise", "must be >= 0 (0: no random walk)")
-    if not out["detection_P0"] > 0.0:
-        raise bad("detection_P0", "must be positive")
-    if out["detection_process_noise"] < 0.0:
-        raise bad("detection_process_noise", "must be >= 0 (0: no random walk)")
-    if out["detection_leak_compensation"] < 0.0:
-        raise bad("detection_leak_compensation", "must be >= 0 (0: none)")
     if out["n_av"] < 1:
         raise bad("n_av", "must be >= 1 (the seed suggests 25-100 samples)")
     if out["window"] < 2:
