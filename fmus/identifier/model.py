@@ -64,8 +64,8 @@ DEFAULT_DETECTION_LEAK_COMPENSATION = 1.0
 gated, weighted samples with a wider prior (P0 1e6), a random walk (50 /s) and the information
 of the gate's low-passed noise given back, so that its predicted innovation variance covers the
 estimates' steps at a manoeuvre; the monitors watch it, the published estimates stay plain
-RLS's. 554 study flights: no false alarm in 16.7 h, against 571 with the monitors on the
-estimator; the cost is the slow failures."""
+RLS's. The 554 study flights flown with it: 1 false alarm (Y) in 16.7 h, against 571 with the
+monitors on the estimator; the cost is the slow failures."""
 
 THRESHOLD_MODES = {0: "calibrated", 1: "false-alarm rate"}
 """Values of the ``threshold_mode`` parameter."""
@@ -297,29 +297,7 @@ class IdentifierModel(KeepsViews):
         self.constants = constants(s["mass"])
         self._reconstruction = reconstruction_constants(self.constants)
         C = len(CHANNEL_NAMES)
-        theta0 = np.zeros(_MASK.size)
-        theta0[_EST_IDX] = [s[f"prior_{n}"] for n in ESTIMATES]
-        lam = np.array([s[f"lambda_{c}"] for c in CHANNEL_NAMES])
-        separate = ((s["detection_P0"], s["detection_process_noise"]) != (s["P0"], s["process_noise"])
-                    or s["detection_leak_compensation"] > 0.0)
-        self.two_filters = separate and s["threshold_mode"] == 1
-        """Whether the monitors watch a detection filter of their own (rows C..2C-1 of ``rls``)
-        instead of the estimator (rows 0..C-1)."""
-        k = 2 if self.two_filters else 1
-        P0 = np.repeat([s["P0"], s["detection_P0"]][:k], C)
-        self.rls = BatchRLS(P0, np.tile(theta0.reshape(_MASK.shape), (k, 1)), np.tile(lam, k), np.tile(_MASK, (k, 1)))
-        """Estimator and detection filter as one batch: the second filter costs a few elementwise
-        operations on twice the rows, not a second update."""
-        self._M2 = np.zeros((k * C, NPAR + 1))
-        self._det = slice(C, 2 * C) if self.two_filters else slice(0, C)
-        self._z = np.zeros(C)
-        rates = np.repeat([s["process_noise"], s["detection_process_noise"]][:k], C)
-        self._walk_rate = rates[:, None] * np.tile(_MASK, (k, 1))
-        self._walking = bool(rates.any())
-        self._leak = s["detection_leak_compensation"] if self.two_filters else 0.0
-        self._walk = np.zeros((k * C, NPAR))
-        self._leak_walk = np.zeros((k * C, NPAR))      # estimator rows stay 0
-        self._residual2 = np.zeros(k * C)
+        self._init_filters(s)
         self.monitors = InnovationMonitors(C, s["n_av"], s["window"], s["k_gap"])
         self.monitor = s["monitor"]
         self._metric_row = REPORT_KINDS.index(_METRIC_KIND[self.monitor]) if self.monitor else 0
@@ -362,6 +340,34 @@ class IdentifierModel(KeepsViews):
         self._disarmed = False
         self._last_reset = np.full(C, -math.inf)
         self._make_views()
+
+    def _init_filters(self, s: dict[str, Any]) -> None:
+        """The estimator and, when its settings differ, the detection filter (one BatchRLS),
+        their sample array, random walks and leak compensation."""
+        C = _NC
+        theta0 = np.zeros(_MASK.size)
+        theta0[_EST_IDX] = [s[f"prior_{n}"] for n in ESTIMATES]
+        lam = np.array([s[f"lambda_{c}"] for c in CHANNEL_NAMES])
+        separate = ((s["detection_P0"], s["detection_process_noise"]) != (s["P0"], s["process_noise"])
+                    or s["detection_leak_compensation"] > 0.0)
+        self.two_filters = separate and s["threshold_mode"] == 1
+        """Whether the monitors watch a detection filter of their own (rows C..2C-1 of ``rls``)
+        instead of the estimator (rows 0..C-1)."""
+        k = 2 if self.two_filters else 1
+        P0 = np.repeat([s["P0"], s["detection_P0"]][:k], C)
+        self.rls = BatchRLS(P0, np.tile(theta0.reshape(_MASK.shape), (k, 1)), np.tile(lam, k), np.tile(_MASK, (k, 1)))
+        """Estimator and detection filter as one batch: the second filter costs a few elementwise
+        operations on twice the rows, not a second update."""
+        self._M2 = np.zeros((k * C, NPAR + 1))
+        self._det = slice(C, 2 * C) if self.two_filters else slice(0, C)
+        self._z = np.zeros(C)
+        rates = np.repeat([s["process_noise"], s["detection_process_noise"]][:k], C)
+        self._walk_rate = rates[:, None] * np.tile(_MASK, (k, 1))
+        self._walking = bool(rates.any())
+        self._leak = s["detection_leak_compensation"] if self.two_filters else 0.0
+        self._walk = np.zeros((k * C, NPAR))
+        self._leak_walk = np.zeros((k * C, NPAR))      # estimator rows stay 0
+        self._residual2 = np.zeros(k * C)
 
     def _make_views(self) -> None:
         self._M = self._M2[:_NC]              # [A | z] of the current sample (measurements_into)

@@ -155,7 +155,7 @@ class BatchRLS(KeepsViews):
         (W, lam, u, Pa, u_last, per_entry, g_ext, g, outer_factors, factors, row_factors,
          col_factors, outer) = self._views
         _vecmat(Az, W, u)                                # [P a, a'theta - z]  (C, n+1)
-        s = vecdot(Pa, Az[:, :self.n])                  # a'P a
+        s = vecdot(Pa, Az[:, :self.n])                   # a'P a
         s += lam
         np.divide(u, np.sqrt(s).take(per_entry), g)      # [P a, -e] / sqrt(s)
         # P -= g g' (exactly symmetric);  theta += P a e / s;  the constant row stays
