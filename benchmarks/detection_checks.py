@@ -1,13 +1,14 @@
 """Issue 14's checks as one detection study: flight hours, the hardover set, other settings.
 
     python benchmarks/detection_checks.py [--hours 10] [--light-hours 5] [--hardovers 40]
-        [--per-case 8] [--workers 2] [--out out/detection-checks]
+        [--per-case 8] [--workers 2] [--seed 2000] [--out out/detection-checks]
         [--offline process_noise=30,P0=1e6 ...]
 
 Flies, with PI and the identifier's defaults (sensor noise on, 120 s flights):
-``--hours`` of randomized nominal flight in still air (seeds 2000...), ``--light-hours`` in
-light turbulence (seeds 3000...), ``--hardovers`` aileron hardovers of seed 000's values
-(seeds 102000...) and ``--per-case`` flights of every other failure case (seeds 152000...),
+``--hours`` of randomized nominal flight in still air (seeds S, S+1, ... with S = ``--seed``,
+default 2000), ``--light-hours`` in light turbulence (seeds S+1000...), ``--hardovers``
+aileron hardovers of seed 000's values (seeds S+100000...) and ``--per-case`` flights of
+every other failure case (seeds S+150000..., 1000 apart per case),
 stores every flight (``ftfc detection``'s folder: records.json, summary.json, flights/,
 tables.md, trade-off, index.html), then re-identifies the stored flights offline for each
 ``--offline`` setting (comma-separated NAME=VALUE; the flights are the ones flown, the
@@ -31,14 +32,18 @@ from ftfc.study.detection_cli import identifier_settings, tables_markdown, write
 from ftfc.study.executor import LocalExecutor
 
 
-def check_specs(hours: float, light_hours: float, hardovers: int, per_case: int, duration: float = 120.0):
-    """The flights of the checks (seeds as documented in docs/identifier.md)."""
+def check_specs(hours: float, light_hours: float, hardovers: int, per_case: int, duration: float = 120.0,
+                seed: int = 2000):
+    """The flights of the checks, seeds counted from ``seed`` (docs/identifier.md: 2000 for
+    the first two runs, 40000 for the fresh set)."""
     n_still, n_light = (math.ceil(h * 3600.0 / duration) for h in (hours, light_hours))
-    specs = study_specs(n_still, 0, seed=2000, duration=duration)
-    specs += study_specs(n_light, 0, seed=2000, duration=duration, turbulence=(None, "light"))[n_light:]
-    specs += study_specs(0, hardovers, seed=2000, duration=duration, cases=("hardover-aileron",))
+    if max(n_still, n_light, hardovers, per_case) > 1000:
+        raise SystemExit("at most 1000 flights per condition or case (the seeds are 1000 apart)")
+    specs = study_specs(n_still, 0, seed=seed, duration=duration)
+    specs += study_specs(n_light, 0, seed=seed, duration=duration, turbulence=(None, "light"))[n_light:]
+    specs += study_specs(0, hardovers, seed=seed, duration=duration, cases=("hardover-aileron",))
     others = tuple(c for c in FAILURE_CASES if c != "hardover-aileron")
-    return specs + study_specs(0, per_case, seed=52000, duration=duration, cases=others)
+    return specs + study_specs(0, per_case, seed=seed + 50_000, duration=duration, cases=others)
 
 
 def main() -> None:
@@ -48,11 +53,13 @@ def main() -> None:
     ap.add_argument("--hardovers", type=int, default=40)
     ap.add_argument("--per-case", type=int, default=8, dest="per_case")
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--seed", type=int, default=2000, help="first seed (default 2000, the first runs' set)")
     ap.add_argument("--out", default="out/detection-checks")
     ap.add_argument("--offline", action="append", default=[], metavar="NAME=VALUE,...")
     args = ap.parse_args()
     build_all(DEFAULT_OUT, log=lambda m: None)
-    out, specs = Path(args.out), check_specs(args.hours, args.light_hours, args.hardovers, args.per_case)
+    out, specs = Path(args.out), check_specs(args.hours, args.light_hours, args.hardovers, args.per_case,
+                                          seed=args.seed)
     settings = [identifier_settings(s.split(",")) for s in args.offline]
     print(f"{len(specs)} flights into {out}", flush=True)
     with LocalExecutor(args.workers) as ex:
