@@ -8,7 +8,7 @@ import pytest
 from ftfc.run import run_scenario
 from ftfc_fmus.common.aircraft import citation
 from ftfc_fmus.common.contract import CHANNELS, IDENTIFIER_INPUTS
-from ftfc_fmus.identifier.model import IdentifierModel
+from ftfc_fmus.identifier.model import REAL_OUTPUTS, IdentifierModel
 from ftfc_fmus.identifier.monitors import InnovationMonitors
 from ftfc_fmus.identifier.normalization import sample_probability, thresholds
 
@@ -165,6 +165,44 @@ def test_every_detected_failure_reaches_the_controller():
     assert model.fault_events == 2 and not model.fault_detected
 
 
+def _l_event_edges(rearm_level: float) -> tuple[list[float], list[tuple[float, float]]]:
+    """fault_detected's rising edges and L's metric over 10 s of a constant-regressor model:
+    an L step at 3 s, then an innovation that keeps L's metric near its threshold (1e-2),
+    falling below it once and rising above it again by 5.7 s, then quiet, then a second L step
+    at 7 s."""
+    model = IdentifierModel(calibration_start=0.0, calibration_end=1.0, reset_holdoff=0.5, threshold_mode=0,
+                            monitor=2, threshold_fixed_L=1e-2, innovation_a_priori=True,
+                            rearm_level=rearm_level)
+    M = np.zeros((6, 7))
+    M[:, 0] = 1.0
+    metric_l = REAL_OUTPUTS.index("metric_L")
+    edges, metric, last = [], [], False
+    for k in range(1000):
+        t = k * 0.01
+        ring = 0.04 if 3.2 <= t < 5.0 else 0.08 if 5.0 <= t < 5.5 else 0.0
+        M[3, 6] = 1.0 if 3.0 <= t < 3.2 or 7.0 <= t < 7.2 else ring * (-1.0) ** (k + 1)
+        model.step(t, M)
+        metric.append((t, float(model.real_outputs()[metric_l])))
+        if model.fault_detected and not last:
+            edges.append(round(t, 2))
+        last = model.fault_detected
+    return edges, metric
+
+
+def test_a_transient_ringing_about_the_threshold_is_one_event():
+    """After a reset a channel is re-armed only once its metric is down to rearm_level x the
+    threshold: L's metric dips below the threshold 2.7 s after the first step and rises above
+    it again without reaching half of it, which is a second rising edge with rearm_level 1 and
+    none with the default 0.5; the second, separate step is an edge with both."""
+    from ftfc_fmus.identifier.model import PARAMETERS
+    assert PARAMETERS["rearm_level"].default == 0.5
+    edges, metric = _l_event_edges(1.0)
+    assert edges[0] == 3.0 and edges[-1] == 7.0 and len(edges) == 3 and 5.0 < edges[1] < 6.0, edges
+    between = [m for t, m in metric if 3.5 <= t < edges[1]]
+    assert min(between) < 1e-2 and min(between) > 0.5e-2, (min(between), max(between))
+    assert _l_event_edges(0.5)[0] == [3.0, 7.0]
+
+
 def test_new_user_flight_has_no_false_alarm_and_detects_the_hardover(root, fmu_dir):
     """Issue 14's flight (tests/data/new_user.toml) through the master with PI, default
     identifier settings, sensor noise on: no reset before the failure at 70 s, L and Y
@@ -269,7 +307,7 @@ def test_detection_cli_smoke_tables_and_tradeoff_from_the_stored_flights(tmp_pat
     again = reidentify_flight(out / "flights" / f"{rec['name']}.npz", rec)
     assert again["resets"] == rec["resets"]
     rows = json.loads((out / "tradeoff.json").read_text())
-    assert [r["false_alarms_per_hour_target"] for r in rows] == [1e-3, 1e-2, 1e-1, 1.0, 10.0]
+    assert [r["false_alarms_per_hour_target"] for r in rows] == [1e-4, 1e-3, 1e-2, 1e-1, 1.0, 10.0]
     assert summary["false_alarms"]["still"]["hours"] == pytest.approx(40.0 / 3600.0, rel=1e-2)
 
 
@@ -284,6 +322,7 @@ def test_detection_cli_bad_setting_is_a_one_line_error(pair, message):
 
 
 @pytest.mark.parametrize("name, value", [("threshold_mode", 2), ("false_alarms_per_hour", 0.0),
+                                         ("rearm_level", 0.0), ("rearm_level", 1.5),
                                          ("noise_time_constant", -1.0), ("noise_rise_time", 0.0),
                                          ("excitation_snr", -1.0), ("excitation_time", 0.0)])
 def test_bad_detection_settings_name_the_parameter(name, value):

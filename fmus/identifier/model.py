@@ -13,7 +13,7 @@
 4. threshold calibration inside the calibration window; after it, a channel whose selected
    metric exceeds its threshold gets its covariance reset (in both filters; estimates kept), once per
    event: after a reset the channel is re-armed only when the hold-off time has passed AND
-   its metric has come back below the threshold.
+   its metric has come back to ``rearm_level`` x the threshold.
 
 Every setting is a named parameter (:data:`PARAMETERS`, the same names as the FMU's
 parameters); :func:`settings` fills defaults and validates, raising
@@ -73,6 +73,16 @@ THRESHOLD_MODES = {0: "calibrated", 1: "false-alarm rate"}
 DEFAULT_THRESHOLD_MODE = 1
 """False-alarm-rate thresholds on the normalized innovation (docs/identifier.md)."""
 
+DEFAULT_REARM_LEVEL = 0.5
+"""Re-arming after a reset at half the threshold (hysteresis): a failure's transient that
+rings about the threshold for seconds after the reset is one event, not several (one rising
+edge of fault_detected per failure; docs/identifier.md, "Re-arming")."""
+
+DEFAULT_FALSE_ALARMS_PER_HOUR = 1.0e-3
+"""The target false-alarm rate per channel per flight hour, an upper bound for white noise:
+issue 14 asks for no alarm in 10 h, and 6 channels x 10 h x 1e-3 bounds the expected count
+at 0.06 (0.01 bounded it at 0.6, a coin toss); docs/identifier.md, "The default target"."""
+
 
 # Over 60 lines because it is one table (the parameter declarations, read by the FMU, the
 # settings check and the docs): split, the table would be in pieces.
@@ -102,7 +112,7 @@ def _parameters() -> dict[str, tuple[str, Any, str | None, str]]:
                            "0: thresholds calibrated on the calibration window's peak (raw innovation); "
                            "1: monitors on the innovation normalized by its predicted standard deviation, "
                            "thresholds from false_alarms_per_hour"),
-        "false_alarms_per_hour": ("Real", 0.01, "1/h",
+        "false_alarms_per_hour": ("Real", DEFAULT_FALSE_ALARMS_PER_HOUR, "1/h",
                                   "threshold_mode 1: target false-alarm rate per channel per flight hour "
                                   "(an upper bound for a correct model with white noise)"),
         "noise_time_constant": ("Real", 120.0, "s",
@@ -134,6 +144,9 @@ def _parameters() -> dict[str, tuple[str, Any, str | None, str]]:
         "calibration_end": ("Real", 30.0, "s",
                             "end of the calibration window; resets are armed from then on"),
         "reset_holdoff": ("Real", 2.0, "s", "minimum time between two covariance resets of a channel"),
+        "rearm_level": ("Real", DEFAULT_REARM_LEVEL, "1",
+                        "after a reset a channel is re-armed once the hold-off has passed and its metric "
+                        "is at most rearm_level x its threshold (1: back below the threshold)"),
         "n_av": ("Integer", 50, None, "samples of the moving average of the squared innovation (eq. 1.10)"),
         "window": ("Integer", 50, None, "window length N of the autocorrelation and variance (eq. 1.9, 1.11)"),
         "k_gap": ("Integer", 2, None, "lag of the autocorrelation monitor in samples (eq. 1.9)"),
@@ -272,6 +285,8 @@ def settings(**values: Any) -> dict[str, Any]:
         raise bad("innovation_floor", "must be >= 0")
     if out["reset_holdoff"] < 0.0:
         raise bad("reset_holdoff", "must be >= 0")
+    if not 0.0 < out["rearm_level"] <= 1.0:
+        raise bad("rearm_level", "must be in (0, 1]")
     if out["calibration_end"] < out["calibration_start"]:
         raise bad("calibration_end", f"must not be before calibration_start = {out['calibration_start']}")
     if not out["mass"] > 0.0:
@@ -310,6 +325,8 @@ class IdentifierModel(KeepsViews):
         self._floor = np.full(C, s["innovation_floor"] ** 2)
         self._cal = (s["calibration_start"], s["calibration_end"])
         self._holdoff = s["reset_holdoff"]
+        self._rearm = np.full(C, s["rearm_level"])
+        self._rearm_at = np.zeros(C)
         self._normalized = s["threshold_mode"] == 1
         self.noise = NoiseVariance(C, s["noise_time_constant"], s["innovation_floor"], s["noise_rise_time"])
         self.gate = RegressorGate((C, NPAR), s["excitation_snr"], s["excitation_time"], s["noise_time_constant"],
@@ -504,7 +521,8 @@ class IdentifierModel(KeepsViews):
         exceed = metric > threshold
         if self._disarmed:
             armed = self._armed
-            armed |= ~exceed & (t - self._last_reset >= self._holdoff)
+            np.multiply(threshold, self._rearm, out=self._rearm_at)
+            armed |= ~(metric > self._rearm_at) & (t - self._last_reset >= self._holdoff)
             self._disarmed = not all(armed.tolist())
             self.fault_detected = not all(armed[self._control].tolist())
         if any(exceed.tolist()):            # (a list of 6 bools is tested faster than the array)

@@ -284,7 +284,7 @@ def run_detection_study(out: Path | str, specs: list[FlightSpec], controller: st
     return summary
 
 
-TRADEOFF_RATES = (1e-3, 1e-2, 1e-1, 1.0, 10.0)
+TRADEOFF_RATES = (1e-4, 1e-3, 1e-2, 1e-1, 1.0, 10.0)
 """Target false-alarm rates [per channel per hour] of the trade-off curve."""
 
 
