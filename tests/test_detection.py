@@ -191,9 +191,9 @@ def _l_event_edges(rearm_level: float) -> tuple[list[float], list[tuple[float, f
 
 def test_a_transient_ringing_about_the_threshold_is_one_event():
     """After a reset a channel is re-armed only once its metric is down to rearm_level x the
-    threshold: L's metric dips below the threshold 2.7 s after the first step and rises above
-    it again without reaching half of it, which is a second rising edge with rearm_level 1 and
-    none with the default 0.5; the second, separate step is an edge with both."""
+    threshold: after the first step L's metric dips below the threshold, without reaching half
+    of it, and rises above it again before 6 s, which is a second rising edge with rearm_level
+    1 and none with the default 0.5; the second, separate step is an edge with both."""
     from ftfc_fmus.identifier.model import PARAMETERS
     assert PARAMETERS["rearm_level"].default == 0.5
     edges, metric = _l_event_edges(1.0)

@@ -65,7 +65,8 @@ gated, weighted samples with a wider prior (P0 1e6), a random walk (50 /s) and t
 of the gate's low-passed noise given back, so that its predicted innovation variance covers the
 estimates' steps at a manoeuvre; the monitors watch it, the published estimates stay plain
 RLS's. The 554 study flights flown with it: 1 false alarm (Y) in 16.7 h, against 571 with the
-monitors on the estimator; the cost is the slow failures."""
+monitors on the estimator; 554 fresh flights with the target 1e-3: 1 (Y, light turbulence) in
+16.7 h, none in the 11.66 h of still air. The cost is the slow failures."""
 
 THRESHOLD_MODES = {0: "calibrated", 1: "false-alarm rate"}
 """Values of the ``threshold_mode`` parameter."""
