@@ -146,47 +146,37 @@ def test_a_reset_of_an_unused_channel_does_not_reach_the_controller():
     assert len(fd) == 1 and data.FAILURE_TIME < fd[0] <= data.FAILURE_TIME + 0.5, fd
 
 
-def test_every_detected_failure_reaches_the_controller():
-    """Two separate L events (a fixed threshold that the two hardover transients exceed) give
-    two rising edges of fault_detected: the flag is a pulse, re-armed after each event."""
-    model = IdentifierModel(calibration_start=0.0, calibration_end=1.0, reset_holdoff=0.5, threshold_mode=0,
-                            monitor=2, threshold_fixed_L=1e-2, innovation_a_priori=True)
-    M = np.zeros((6, 7))
-    M[:, 0] = 1.0                        # constant regressor, measurement 0 ...
-    edges, last = [], False
-    for k in range(1000):
-        t = k * 0.01
-        M[3, 6] = 1.0 if 3.0 <= t < 3.2 or 7.0 <= t < 7.2 else 0.0    # ... two L steps
-        model.step(t, M)
-        if model.fault_detected and not last:
-            edges.append(t)
-        last = model.fault_detected
-    assert len(edges) == 2 and 3.0 <= edges[0] < 3.1 and 7.0 <= edges[1] < 7.1, edges
-    assert model.fault_events == 2 and not model.fault_detected
-
-
-def _l_event_edges(rearm_level: float) -> tuple[list[float], list[tuple[float, float]]]:
-    """fault_detected's rising edges and L's metric over 10 s of a constant-regressor model:
-    an L step at 3 s, then an innovation that keeps L's metric near its threshold (1e-2),
-    falling below it once and rising above it again by 5.7 s, then quiet, then a second L step
-    at 7 s."""
+def _l_event_edges(rearm_level: float = 0.5, ring: float = 0.04
+                   ) -> tuple[IdentifierModel, list[float], list[tuple[float, float]]]:
+    """10 s of a constant-regressor model with a fixed L threshold (1e-2): an L step at 3 s,
+    then (ring > 0) an alternating innovation of amplitude ring to 5 s and 2 x ring to 5.5 s
+    that keeps L's metric near its threshold, then quiet, then a second L step at 7 s. The
+    model, fault_detected's rising edges [s] and L's metric (t, metric)."""
     model = IdentifierModel(calibration_start=0.0, calibration_end=1.0, reset_holdoff=0.5, threshold_mode=0,
                             monitor=2, threshold_fixed_L=1e-2, innovation_a_priori=True,
                             rearm_level=rearm_level)
     M = np.zeros((6, 7))
-    M[:, 0] = 1.0
+    M[:, 0] = 1.0                        # constant regressor, measurement 0 but for L
     metric_l = REAL_OUTPUTS.index("metric_L")
     edges, metric, last = [], [], False
     for k in range(1000):
         t = k * 0.01
-        ring = 0.04 if 3.2 <= t < 5.0 else 0.08 if 5.0 <= t < 5.5 else 0.0
-        M[3, 6] = 1.0 if 3.0 <= t < 3.2 or 7.0 <= t < 7.2 else ring * (-1.0) ** (k + 1)
+        amplitude = ring if 3.2 <= t < 5.0 else 2.0 * ring if 5.0 <= t < 5.5 else 0.0
+        M[3, 6] = 1.0 if 3.0 <= t < 3.2 or 7.0 <= t < 7.2 else amplitude * (-1.0) ** (k + 1)
         model.step(t, M)
         metric.append((t, float(model.real_outputs()[metric_l])))
         if model.fault_detected and not last:
             edges.append(round(t, 2))
         last = model.fault_detected
-    return edges, metric
+    return model, edges, metric
+
+
+def test_every_detected_failure_reaches_the_controller():
+    """Two separate L events (a fixed threshold that the two hardover transients exceed) give
+    two rising edges of fault_detected: the flag is a pulse, re-armed after each event."""
+    model, edges, _ = _l_event_edges(ring=0.0)
+    assert len(edges) == 2 and 3.0 <= edges[0] < 3.1 and 7.0 <= edges[1] < 7.1, edges
+    assert model.fault_events == 2 and not model.fault_detected
 
 
 def test_a_transient_ringing_about_the_threshold_is_one_event():
@@ -196,18 +186,18 @@ def test_a_transient_ringing_about_the_threshold_is_one_event():
     1 and none with the default 0.5; the second, separate step is an edge with both."""
     from ftfc_fmus.identifier.model import PARAMETERS
     assert PARAMETERS["rearm_level"].default == 0.5
-    edges, metric = _l_event_edges(1.0)
+    _, edges, metric = _l_event_edges(1.0)
     assert edges[0] == 3.0 and edges[-1] == 7.0 and len(edges) == 3 and 5.0 < edges[1] < 6.0, edges
     between = [m for t, m in metric if 3.5 <= t < edges[1]]
     assert min(between) < 1e-2 and min(between) > 0.5e-2, (min(between), max(between))
-    assert _l_event_edges(0.5)[0] == [3.0, 7.0]
+    assert _l_event_edges(0.5)[1] == [3.0, 7.0]
 
 
 def test_new_user_flight_has_no_false_alarm_and_detects_the_hardover(root, fmu_dir):
     """Issue 14's flight (tests/data/new_user.toml) through the master with PI, default
     identifier settings, sensor noise on: no reset before the failure at 70 s, L and Y
     within 0.5 s after it, one rising edge of the controller's reset. (N, whose share of the
-    hardover is 14 noise sd, reached 0.71 x its threshold: the detection filter's random walk
+    hardover is 14 noise sd, peaks at 0.62 x its threshold: the detection filter's random walk
     predicts a large innovation at the new aileron deflection; docs/identifier.md.)"""
     noise = {"airframe.noise_rate": 0.001, "airframe.noise_angular_accel": 0.005,
              "airframe.noise_accel": 0.001, "airframe.noise_angle": 0.001, "airframe.noise_airspeed": 0.1}

@@ -236,18 +236,9 @@ def _check_threshold_mode(out: dict[str, Any], bad) -> None:
             raise bad(name, "must be >= 0 (0: none)")
 
 
-def settings(**values: Any) -> dict[str, Any]:
-    """All settings with defaults filled in, validated.
-
-    Raises SettingsError for an unknown name, lambda outside (0, 1], P0 <= 0, n_av < 1,
-    window < 2, k_gap outside [1, window), an unknown monitor, a negative hold-off, a
-    calibration window that ends before it starts, mass <= 0, non-finite reals.
-    """
-    out = {name: spec[1] for name, spec in PARAMETERS.items()}
-    for name, value in values.items():
-        if name not in PARAMETERS:
-            raise SettingsError(f"unknown identifier setting {name!r}")
-        out[name] = value
+def _coerce(out: dict[str, Any]) -> None:
+    """Each value of ``out`` converted in place to its parameter's kind (Real: a finite
+    float, Integer: an int, Boolean: a bool), SettingsError naming the parameter if it is not."""
     for name, (kind, _, _, _) in PARAMETERS.items():
         v = out[name]
         if kind == "Real":
@@ -260,6 +251,23 @@ def settings(**values: Any) -> dict[str, Any]:
             out[name] = int(v)
         else:
             out[name] = bool(v)
+
+
+def settings(**values: Any) -> dict[str, Any]:
+    """All settings with defaults filled in, validated.
+
+    Raises SettingsError for an unknown name, lambda outside (0, 1], P0 <= 0, n_av < 1,
+    window < 2, k_gap outside [1, window), an unknown monitor, a negative hold-off, a
+    rearm_level outside (0, 1], a calibration window that ends before it starts, mass <= 0,
+    non-finite reals, and the false-alarm-rate and detection-filter settings
+    (``_check_threshold_mode``).
+    """
+    out = {name: spec[1] for name, spec in PARAMETERS.items()}
+    for name, value in values.items():
+        if name not in PARAMETERS:
+            raise SettingsError(f"unknown identifier setting {name!r}")
+        out[name] = value
+    _coerce(out)
 
     def bad(name: str, rule: str) -> SettingsError:
         return SettingsError(f"{name} = {out[name]!r}: {rule}")
