@@ -111,6 +111,39 @@ def test_rls_finds_the_parameters_of_a_linear_model():
     assert rls.eta == pytest.approx(truth, abs=1e-4)   # the prior at P0 = 1e4 biases by ~1/(P0 N)
 
 
+def test_an_unexcited_direction_at_its_bound_does_not_stop_the_excited_ones():
+    """Only the first regressor is excited; the second's covariance winds up to its bound
+    under forgetting. Bounding it must leave the first direction's covariance alone, so a
+    later change of the first parameter is still tracked (a uniform scaling of the whole
+    matrix had shrunk it to 5e-4 and the estimate moved by 0.025 in 50 updates)."""
+    rls = ChannelRLS(np.zeros((1, 2)), np.array([[1.0, 1.0]]), 0.99)
+    phi = np.array([[1.0, 0.0]])
+    for _ in range(2000):
+        rls.update(phi, np.array([0.0]))
+    assert rls.P[0, 1, 1] == pytest.approx(1.0) and rls.P[0, 0, 0] > 5e-3
+    for _ in range(50):
+        rls.update(phi, np.array([1.0]))
+    assert rls.eta[0, 0] > 0.3
+
+
+def test_a_failure_flag_returns_the_covariance_to_its_start():
+    """The rising edge of a surface's failure flag resets every channel's covariance (what
+    it had learnt of the healthy aircraft is stale); a flag that stays on does not again."""
+    s = _trim_inputs()
+    law = RFCSLaw()
+    for k in range(100):
+        law.step(s, 0.01 * k, 0.01)
+    start = np.array([np.diag(p) for p in law.identifier.rls.p_max])
+    assert not np.allclose(law.identifier.rls.P, start)
+    s.de_left_failed = True
+    law.step(s, 1.0, 0.01)
+    # the reset comes before this step's filtering; no update on this step (every 5th)
+    assert np.array_equal(law.identifier.rls.P, start)
+    for k in range(101, 200):
+        law.step(s, 0.01 * k, 0.01)
+    assert not np.allclose(law.identifier.rls.P, start)
+
+
 def test_a_near_singular_effectiveness_gets_no_huge_command():
     """An axis left without effector (a zero column and row) gets no command; the others
     are solved exactly."""
@@ -211,3 +244,32 @@ def test_m_r_above_one_only_with_a_surface_on_its_limit_and_eq_4_holds(case_a):
     healthy = [1, 2, 3]          # de_right, da_left, da_right (de_left locked, rudder at half effectiveness)
     # from the first step on (at t = 0 the outputs hold their start values)
     assert np.max(np.abs(measured[delay + 1:, healthy] - predicted[1:, healthy])) < 1e-9
+
+
+@pytest.fixture(scope="module")
+def case_a_whole(fmu_dir, root):
+    """Case a flown to its end (130 s)."""
+    return run_scenario(root / "scenarios" / "surfaces" / "ochi-kanai-a.toml", controller="RFCS", out=None,
+                        fmu_dir=fmu_dir, build=False, plots=False).results
+
+
+def _rms(r, name: str, start: float, stop: float) -> float:
+    t = np.asarray(r.time)
+    x = np.asarray(r[name])[(t >= start) & (t < stop)]
+    return float(np.sqrt(np.mean(x * x)))
+
+
+def test_case_a_tracking_errors_settle_and_epsilon_converges(case_a_whole):
+    """Case a ([OchiKanai1991] Fig. 6): the four tracking errors settle (RMS over the last
+    10 s; measured alpha, theta 4e-4 rad, v 0.026 m/s, phi 3e-4 rad, where the first version
+    kept alpha and theta at 0.027 and 0.024 rad) and every channel's identification error
+    falls by more than ten times from the first 5 s after the failure to the last 10 s
+    (measured: pitch 0.010 -> 0.0002)."""
+    r = case_a_whole
+    assert _rms(r, "controller.y_alpha", 120.0, 130.0) < 2e-3
+    assert _rms(r, "controller.y_theta", 120.0, 130.0) < 2e-3
+    assert _rms(r, "controller.y_v", 120.0, 130.0) < 0.1
+    assert _rms(r, "controller.y_phi", 120.0, 130.0) < 2e-3
+    for channel in ("alpha", "q", "r", "p"):
+        name = f"controller.eps_{channel}"
+        assert _rms(r, name, 120.0, 130.0) < 0.1 * _rms(r, name, 60.0, 65.0), channel

@@ -213,6 +213,7 @@ class RFCSLaw:
                                      cfg.restructure, self._floors())
         self.identifier.start(self.outputs_of(s), k, sc, xi, self.u_g)
         self._history = deque([self.u_g.copy()] * (cfg.input_delay + 1), maxlen=cfg.input_delay + 1)
+        self._failed = np.zeros(len(FAILED), dtype=bool)
         self.started = True
 
     @staticmethod
@@ -230,10 +231,13 @@ class RFCSLaw:
         self.refs.step(s, self.p_c, self.q_c, self.beta_c, self.betadot_c, h)
         terms = self.model.terms(s.V, s.alpha, s.beta, s.p, s.q, s.r, s.phi, s.theta, s.h)
         ident = self.identifier
+        failed = np.array([bool(getattr(s, f)) for f in FAILED])
+        if (failed & ~self._failed).any():
+            ident.rls.reset()     # a surface has failed: what the covariance knew of the old aircraft is stale
+        self._failed = failed
         ident.step(self.outputs_of(s), *terms, self._history[0], h)
         u_cg = self._linearizing_command(s, terms, h)
         u_cg, self.m_r = self.dist.modify(u_cg)
-        failed = np.array([bool(getattr(s, f)) for f in FAILED])
         self.u_cd = self.dist.P @ u_cg
         if self.allocator is not None:
             self.u_cd = self.allocator.allocate(self.u_cd, failed)

@@ -50,14 +50,23 @@ class StateVariableFilter:
 class ChannelRLS:
     """Recursive least squares on y = phi^T eta for the four channels at once (one
     covariance each), with forgetting factor ``forgetting`` per update; each covariance
-    starts diagonal at ``p0`` [4 x n] and is scaled back whenever a diagonal element would
-    exceed its start value (no wind-up without excitation)."""
+    starts diagonal at ``p0`` [4 x n]; a diagonal element that would exceed its start value
+    is brought back to it by the congruence D P D (D diagonal, 1 for the others), so an
+    unexcited direction cannot wind up while the excited ones keep their covariance (a
+    uniform scaling of the whole matrix, as first written, shrank the excited directions by
+    the forgetting factor at every update and stopped the adaptation: case a's pitch channel
+    kept an identification error 0.015 for good). ``reset`` returns it to the start (after a
+    failure)."""
 
     def __init__(self, eta0: np.ndarray, p0: np.ndarray, forgetting: float) -> None:
         self.eta = np.array(eta0, dtype=float)
         self.p_max = np.broadcast_to(np.asarray(p0, dtype=float).reshape(len(eta0), -1), eta0.shape).copy()
         self.P = np.array([np.diag(p) for p in self.p_max])
         self.forgetting = forgetting
+
+    def reset(self) -> None:
+        """The covariance back to its start (after a failure)."""
+        self.P = np.array([np.diag(p) for p in self.p_max])
 
     def update(self, phi: np.ndarray, y: np.ndarray) -> np.ndarray:
         """One update of every channel from regressors phi [4 x n] and outputs y [4]; the a
@@ -69,8 +78,8 @@ class ChannelRLS:
             gain = Pf / (self.forgetting + f @ Pf)
             self.eta[i] += gain * err[i]
             P = (P - np.outer(gain, Pf)) / self.forgetting
-            scale = np.max(np.diag(P) / self.p_max[i])
-            self.P[i] = P / scale if scale > 1.0 else P
+            d = np.sqrt(np.minimum(1.0, self.p_max[i] / np.diag(P)))
+            self.P[i] = d[:, None] * P * d[None, :]
         return err
 
 
@@ -126,8 +135,14 @@ class Identifier:
     def _project(self) -> None:
         """Keep each channel's own effectiveness (channel, column, signed floor) on its
         initial side: eta[i, j] / floor >= 1 (a control reversal would make the inverse
-        command the wrong way)."""
+        command the wrong way). The projection is the smallest change in the covariance's
+        metric (eta += P e_j (floor - eta_j) / P_jj): the parameters correlated with the
+        clipped one (the bias, when the input is nearly constant) take up what it cannot,
+        so the prediction stays consistent instead of the error being left to the next
+        update."""
         eta = self.rls.eta
         for i, j, floor in self.floors:
             if eta[i, j] / floor < 1.0:
+                P = self.rls.P[i]
+                eta[i] += P[:, j] * ((floor - eta[i, j]) / P[j, j])
                 eta[i, j] = floor
