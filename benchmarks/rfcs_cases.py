@@ -3,6 +3,11 @@ print the numbers the checks ask for and draw the paper's kind of figures.
 
     python benchmarks/rfcs_cases.py --out out/rfcs            # fly every case (a few minutes)
     python benchmarks/rfcs_cases.py --out out/rfcs --reuse    # only the figures and numbers
+    python benchmarks/rfcs_cases.py --out out/rfcs --reuse --speed   # + the laws' step cost
+
+``--speed``: the per-step cost of the law in-process (no FMI): case a's recorded inputs
+(pilot, states, accelerations, measured surfaces, failure flags) replayed open-loop into
+RFCSLaw.step and, for comparison, the other laws' step; thread CPU time per step, best of 3.
 
 Cases (scenarios/surfaces/, failure at 60 s, after window 60-120 s): no failure
 (pattern.toml), case a and case b with restructure, without restructure (parameters frozen)
@@ -113,11 +118,71 @@ def error_rows(r) -> list[str]:
     return rows
 
 
+def replayed_inputs(r) -> list:
+    """One ControllerInputs per recorded row of a results file (the law's inputs)."""
+    from ftfc_fmus.common.contract import CONTROLLER_INPUTS
+    from ftfc_fmus.controller.common import ControllerInputs
+
+    sources = {}
+    for name in CONTROLLER_INPUTS:
+        for instance in ("pilot", "airframe", "actuators", "identifier"):
+            if f"{instance}.{name}" in r:
+                sources[name] = column(r, f"{instance}.{name}")
+                break
+    rows = []
+    for k in range(len(r.time)):
+        s = ControllerInputs()
+        for name, values in sources.items():
+            setattr(s, name, bool(values[k]) if name.endswith("_failed") else float(values[k]))
+        rows.append(s)
+    return rows
+
+
+def step_cost(make_law, rows: list, h: float, repeats: int = 3) -> float:
+    """[us] Thread CPU time per ``step`` of a fresh law over ``rows``, best of ``repeats``."""
+    import time
+
+    best = float("inf")
+    for _ in range(repeats):
+        law = make_law()
+        start = time.thread_time()
+        for k, s in enumerate(rows):
+            law.step(s, k * h, h)
+        best = min(best, (time.thread_time() - start) / len(rows) * 1e6)
+    return best
+
+
+def speed(path: Path) -> None:
+    """Print the laws' per-step cost on the inputs recorded in ``path`` (module text)."""
+    from ftfc_fmus.controller.andi import ANDILaw
+    from ftfc_fmus.controller.ansc import ANSCLaw
+    from ftfc_fmus.controller.indi import INDILaw
+    from ftfc_fmus.controller.pi import PILaw
+    from ftfc_fmus.controller.rfcs import RFCSConfig, RFCSLaw
+    from ftfc_fmus.controller.sami import SAMILaw
+
+    r = read_csv(path)
+    rows = replayed_inputs(r)
+    h = float(r.time[1] - r.time[0])
+    laws = {"RFCS": RFCSLaw, "RFCS allocator": lambda: RFCSLaw(config=RFCSConfig(allocator=1)),
+            "PI": PILaw, "ANDI": ANDILaw, "INDI": INDILaw, "SAMI": SAMILaw, "ANSC": ANSCLaw}
+    for name, make in laws.items():
+        print(f"{name}: {step_cost(make, rows, h):.1f} us per step ({len(rows)} steps)")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=Path("out/rfcs"))
     parser.add_argument("--reuse", action="store_true", help="use the results already in --out")
+    parser.add_argument("--speed", action="store_true", help="also time the laws' step on case a's inputs")
+    parser.add_argument("--speed-only", action="store_true", help="only time the laws' step (case a flown or reused)")
     args = parser.parse_args()
+    if args.speed_only:
+        folder = args.out / "a"
+        if not (args.reuse and (folder / "results.csv").is_file()):
+            run_scenario(SURFACES / CASES["a"][0], controller="RFCS", out=folder, plots=False)
+        speed(folder / "results.csv")
+        return
     paths = fly(args.out, args.reuse)
     print("windows", WINDOWS)
     for name, path in paths.items():
@@ -125,6 +190,8 @@ def main() -> None:
         figure(r, f"RFCS, case {name}", args.out / f"rfcs-{name}.png")
         print(f"--- {name}")
         print("\n".join(error_rows(r)))
+    if args.speed:
+        speed(paths["a"])
 
 
 if __name__ == "__main__":

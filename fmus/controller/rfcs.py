@@ -1,5 +1,6 @@
 """Restructurable flight control by feedback linearization with a control distributor
-([OchiKanai1991]): the law (pure model code, numpy; no FMI).
+([OchiKanai1991]): the law (pure model code, plain floats per step, numpy for the RLS
+and the allocator; no FMI).
 
 Outputs Y = [alpha, theta, v, phi], theta and phi through q* and p* (eq. 10-14, 35-36),
 v through r* in the same way (``rfcs_reference``); four generic inputs U_G = [e, s, a, r] distributed onto the five
@@ -12,7 +13,8 @@ imaginary actuator U_G' = (U_CG - U_G) / T (eq. 22), the law
 with y = Y' - Y*, ydot = (A' + B'_G U_G) - Y*' and A'dot, B'_Gdot the change of the
 identified model along its own state derivative (eq. 7b's dA/dX Xdot, with Xdot from the
 model, not measured: an unmodelled disturbance must reach the law through the
-identification, not through the derivative), then M_r (eq. 25) on U_CD = P U_CG, the imaginary actuator,
+identification, not through the derivative; B'_Gdot is zero along it, ``_model_change``),
+then M_r (eq. 25) on U_CD = P U_CG, the imaginary actuator,
 and eq. 23 for servos with other time constants. The parameters of A' and B'_G are
 identified on line (eq. 16-18; ``rfcs_identification``) unless ``restructure`` is off
 (the paper's "without restructure": parameters frozen at their initial values).
@@ -37,7 +39,7 @@ from .common import V_MIN, CommonConfig, check_gain, lag_gain
 from .rfcs_allocation import BoundedAllocator
 from .rfcs_distributor import Distributor, compensated_commands
 from .rfcs_identification import Identifier
-from .rfcs_model import GENERIC, REGRESSORS, OutputModel, initial_parameters, rates
+from .rfcs_model import GENERIC, REGRESSORS, OutputModel, initial_parameters, state_rates
 from .rfcs_reference import References
 
 MEASURED = tuple(f"{s}_m" for s in SPLIT_SURFACES)
@@ -93,16 +95,19 @@ class RFCSGains:
             check_gain(name, getattr(self, name), sign=1)
 
     @property
-    def g1(self) -> np.ndarray:
-        return np.array([self.g1_alpha, self.g1_q, self.g1_r, self.g1_p])
+    def g1(self) -> tuple[float, float, float, float]:
+        """Per rate output alpha, q, r, p."""
+        return (self.g1_alpha, self.g1_q, self.g1_r, self.g1_p)
 
     @property
-    def g2(self) -> np.ndarray:
-        return np.array([self.g2_alpha, self.g2_q, self.g2_r, self.g2_p])
+    def g2(self) -> tuple[float, float, float, float]:
+        """Per rate output alpha, q, r, p."""
+        return (self.g2_alpha, self.g2_q, self.g2_r, self.g2_p)
 
     @property
-    def omega(self) -> np.ndarray:
-        return np.array([self.w_ref_alpha, self.w_ref_rate, self.w_ref_rate, self.w_ref_rate])
+    def omega(self) -> tuple[float, float, float, float]:
+        """Per rate output alpha, q, r, p."""
+        return (self.w_ref_alpha, self.w_ref_rate, self.w_ref_rate, self.w_ref_rate)
 
 
 @dataclass
@@ -168,18 +173,19 @@ class RFCSLaw:
         self.dist = Distributor.of(cfg.p_e, cfg.p_ed, cfg.p_s, cfg.p_a, cfg.p_r, surface_limits(ac.limits))
         self.model = OutputModel(ac, thrust)
         self.T = 1.0 / ac.bandwidth
-        self.time_constants = np.full(len(SPLIT_SURFACES), 1.0 / ac.bandwidth)
+        self.time_constants = (1.0 / ac.bandwidth,) * len(SPLIT_SURFACES)
         self.eta0 = initial_parameters(ac, self.dist.axis_of_generic)
         self.allocator = (BoundedAllocator(self.dist.lower, self.dist.upper, ALLOCATOR_REGULARIZATION)
                           if cfg.allocator == 1 else None)
         g = self.gains
+        self._g1, self._g2, self._measured_rates = g.g1, g.g2, cfg.measured_rates
         self.refs = References(g.omega, (g.g_theta, g.g_phi, g.g_v), ac, thrust)
         self._p0_scale = self._channel_scales(ac)
         self.started = False
         self.p_c = self.q_c = self.beta_c = self.r_c = self.betadot_c = 0.0
-        self.u_g = np.zeros(4)
-        self.u_cd = np.zeros(len(SPLIT_SURFACES))
-        self.y = np.zeros(4)
+        self.u_g = [0.0] * len(GENERIC)
+        self.u_cd = [0.0] * len(SPLIT_SURFACES)
+        self.y = [0.0] * len(GENERIC)
         self.m_r, self.J = 1.0, 0.0
         self.identifier: Identifier | None = None
         self._theta = self._phi = self._v = 0.0
@@ -190,7 +196,7 @@ class RFCSLaw:
         generic inputs' parameters times rls_input_weight."""
         _, s, _ = self.model.terms(ac.trim_airspeed, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, ac.trim_altitude)
         weights = np.array([1.0] * len(REGRESSORS) + [self.cfg.rls_input_weight] * len(GENERIC))
-        return np.outer(self.cfg.rls_p0 / (s / self.cfg.svf_lambda) ** 2, weights)
+        return np.outer(self.cfg.rls_p0 / (np.asarray(s) / self.cfg.svf_lambda) ** 2, weights)
 
     def _floors(self) -> tuple[tuple[int, int, float], ...]:
         """(channel, column, floor) of each channel's own generic input (OWN_INPUT)."""
@@ -204,25 +210,29 @@ class RFCSLaw:
         filters at the measured state."""
         cfg = self.cfg
         self.p_c, self.q_c, self.beta_c = s.p_ref, s.q_ref, s.beta_ref
-        self.u_g = np.array([s.de_trim / cfg.p_e, 0.0, 0.0, 0.0])
-        self.u_cd = self.dist.P @ self.u_g
+        self.u_g = [s.de_trim / cfg.p_e, 0.0, 0.0, 0.0]
+        self.u_cd = self.dist.surfaces(self.u_g)
         self.refs.start(s, self.q_c)
         k, sc, xi = self.model.terms(s.V, s.alpha, s.beta, s.p, s.q, s.r, s.phi, s.theta, s.h)
         every = max(1, round(cfg.update_interval / h))
         self.identifier = Identifier(self.eta0, self._p0_scale, cfg.forgetting, cfg.svf_lambda, every,
                                      cfg.restructure, self._floors())
         self.identifier.start(self.outputs_of(s), k, sc, xi, self.u_g)
-        self._history = deque([self.u_g.copy()] * (cfg.input_delay + 1), maxlen=cfg.input_delay + 1)
-        self._failed = np.zeros(len(FAILED), dtype=bool)
+        self._history = deque([tuple(self.u_g)] * (cfg.input_delay + 1), maxlen=cfg.input_delay + 1)
+        self._failed = (False,) * len(FAILED)
+        self._lag = -1.0, 0.0
+        self._change = -1, 0.0
+        self._command_gains = -1.0, 0.0, 0.0
+        self._inverse_at = -1, [[0.0] * len(GENERIC)]
         self.started = True
 
     @staticmethod
-    def outputs_of(s) -> np.ndarray:
+    def outputs_of(s) -> tuple[float, float, float, float]:
         """The measured rate outputs Y' = [alpha, q, r, p]."""
-        return np.array([s.alpha, s.q, s.r, s.p])
+        return s.alpha, s.q, s.r, s.p
 
     # ---------------------------------------------------------------- one step
-    def step(self, s, t: float, h: float) -> np.ndarray:
+    def step(self, s, t: float, h: float) -> list[float]:
         """The five surface commands [rad] from the inputs ``s`` at time t [s], step h [s]."""
         if not self.started:
             self.start(s, h)
@@ -231,52 +241,74 @@ class RFCSLaw:
         self.refs.step(s, self.p_c, self.q_c, self.beta_c, self.betadot_c, h)
         terms = self.model.terms(s.V, s.alpha, s.beta, s.p, s.q, s.r, s.phi, s.theta, s.h)
         ident = self.identifier
-        failed = np.array([bool(getattr(s, f)) for f in FAILED])
-        if (failed & ~self._failed).any():
+        failed = tuple(bool(getattr(s, f)) for f in FAILED)
+        if any(now and not before for now, before in zip(failed, self._failed)):
             ident.rls.reset()     # a surface has failed: what the covariance knew of the old aircraft is stale
         self._failed = failed
         ident.step(self.outputs_of(s), *terms, self._history[0], h)
-        u_cg = self._linearizing_command(s, terms, h)
-        u_cg, self.m_r = self.dist.modify(u_cg)
-        self.u_cd = self.dist.P @ u_cg
+        u_cg, self.m_r = self.dist.modify(self._linearizing_command(s, terms))
+        self.u_cd = self.dist.surfaces(u_cg)
         if self.allocator is not None:
-            self.u_cd = self.allocator.allocate(self.u_cd, failed)
-        self.u_g = self.u_g + lag_gain(self.T, h) * (u_cg - self.u_g)
-        self._history.append(self.u_g.copy())
+            self.u_cd = self.allocator.allocate(np.array(self.u_cd), np.array(failed)).tolist()
+        gain = self._lag_gain(h)
+        self.u_g = [u + gain * (c - u) for u, c in zip(self.u_g, u_cg)]
+        self._history.append(tuple(self.u_g))
         self.J = self.dist.usage(self.u_cd, failed)
-        measured = np.array([getattr(s, m) for m in MEASURED])
+        measured = [getattr(s, m) for m in MEASURED]
         return compensated_commands(self.u_cd, measured, self.time_constants, self.T)
+
+    def _lag_gain(self, h: float) -> float:
+        """The imaginary actuator's lag gain over h [s] (computed once per step size)."""
+        if self._lag[0] != h:
+            self._lag = h, lag_gain(self.T, h)
+        return self._lag[1]
 
     def _filter_commands(self, s, h: float) -> None:
         """The first-order filters of the pilot commands (``CommonConfig``'s tau_cmd, tau_beta)."""
-        g, g_beta = lag_gain(self.common.tau_cmd, h), lag_gain(self.common.tau_beta, h)
+        if self._command_gains[0] != h:
+            self._command_gains = h, lag_gain(self.common.tau_cmd, h), lag_gain(self.common.tau_beta, h)
+        _, g, g_beta = self._command_gains
         self.p_c += g * (s.p_ref - self.p_c)
         self.q_c += g * (s.q_ref - self.q_c)
         self.beta_c += g_beta * (s.beta_ref - self.beta_c)
         tau = self.common.tau_beta
         self.betadot_c = (s.beta_ref - self.beta_c) / tau if tau > 0.0 else 0.0
 
-    def _linearizing_command(self, s, terms, h: float) -> np.ndarray:
-        """U_CG of eq. 15 from the identified model (module text)."""
-        eta = self.identifier.eta
-        A, B = rates(*terms, eta)
-        model_rates = A + B @ self.u_g
-        A_dot, B_dot = self._model_change(s, model_rates, A, B, eta)
+    def _linearizing_command(self, s, terms) -> list[float]:
+        """U_CG of eq. 15 from the identified model (module text), plain floats."""
+        rows = self.identifier.rows
+        k, scale, xi = terms
+        A = state_rates(k, scale, xi, rows)
+        u0, u1, u2, u3 = u_g = self.u_g
+        n = len(REGRESSORS)
+        model_rates = [a + sc * (row[n] * u0 + row[n + 1] * u1 + row[n + 2] * u2 + row[n + 3] * u3)
+                       for a, sc, row in zip(A, scale, rows)]
+        A_dot = self._model_change(s, model_rates, A, rows)
         refs = self.refs
-        self.y = self.outputs_of(s) - refs.y
-        g = self.gains
-        rates_now = model_rates.copy()
-        if self.cfg.measured_rates:
-            rates_now[1:] = s.qdot, s.rdot, s.pdot
-        nu = refs.ydd + g.g1 * self.y + g.g2 * (rates_now - refs.yd) - A_dot - B_dot @ self.u_g
-        scale = terms[1]
-        return self.u_g + self.T * solve_guarded(B / scale[:, None], nu / scale, self.cfg.singular_cutoff)
+        self.y = [m - r for m, r in zip(self.outputs_of(s), refs.y)]
+        rates_now = [model_rates[0], s.qdot, s.rdot, s.pdot] if self._measured_rates else model_rates
+        n0, n1, n2, n3 = ((ydd + g1 * y + g2 * (rate - yd) - a_dot) / sc
+                          for ydd, g1, y, g2, rate, yd, a_dot, sc
+                          in zip(refs.ydd, self._g1, self.y, self._g2, rates_now, refs.yd, A_dot, scale))
+        T = self.T
+        return [u + T * (m0 * n0 + m1 * n1 + m2 * n2 + m3 * n3)
+                for u, (m0, m1, m2, m3) in zip(u_g, self._inverse())]
 
-    def _model_change(self, s, model_rates: np.ndarray, A: np.ndarray, B: np.ndarray,
-                      eta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(A'dot, B'_Gdot): eq. 7b's dA'/dX Xdot with Xdot the identified model's own
-        (alpha, q, r, p from ``model_rates``, theta and phi by kinematics; V, beta and h held),
-        by a forward difference over ``DERIVATIVE_STEP``."""
+    def _inverse(self) -> list[list[float]]:
+        """The guarded inverse of B'_G with its rows divided by their scales, i.e. of the
+        generic-input parameters (``guarded_inverse``); they change only at an RLS update,
+        so it is formed once per update."""
+        ident = self.identifier
+        if self._inverse_at[0] != ident.updates:
+            n = len(REGRESSORS)
+            self._inverse_at = ident.updates, guarded_inverse(ident.eta[:, n:], self.cfg.singular_cutoff)
+        return self._inverse_at[1]
+
+    def _model_change(self, s, model_rates: list[float], A: list[float], rows: list[list[float]]) -> list[float]:
+        """A'dot: eq. 7b's dA'/dX Xdot with Xdot the identified model's own (alpha, q, r, p
+        from ``model_rates``, theta and phi by kinematics; V, beta and h held), by a forward
+        difference over ``DERIVATIVE_STEP``. B'_G depends on V, beta and h only (through the
+        scales), so along this Xdot B'_Gdot is zero and eq. 7b's B'_Gdot U_G term drops."""
         d = DERIVATIVE_STEP
         alpha_dot, q_dot, r_dot, p_dot = model_rates
         sph, cph = math.sin(s.phi), math.cos(s.phi)
@@ -284,12 +316,11 @@ class RFCSLaw:
         phi_dot = s.p + (s.q * sph + s.r * cph) * math.tan(s.theta)
         moved = self.model.terms(s.V, s.alpha + d * alpha_dot, s.beta, s.p + d * p_dot, s.q + d * q_dot,
                                  s.r + d * r_dot, s.phi + d * phi_dot, s.theta + d * theta_dot, s.h)
-        A_moved, B_moved = rates(*moved, eta)
-        return (A_moved - A) / d, (B_moved - B) / d
+        return [(a1 - a0) / d for a1, a0 in zip(state_rates(*moved, rows), A)]
 
     # ---------------------------------------------------------------- for recording
     @property
-    def epsilon(self) -> np.ndarray:
+    def epsilon(self) -> list[float]:
         """Eq. 18's identification error per channel [alpha, q, r, p] (filtered units)."""
         return self.identifier.epsilon
 
@@ -304,13 +335,27 @@ class RFCSLaw:
     def parameter_change(self) -> float:
         """Largest |eta - eta0| / |eta0| over the parameters with a nonzero initial value."""
         eta0 = self.eta0
-        nz = np.abs(eta0) > 1e-9
-        return float(np.max(np.abs(self.identifier.eta[nz] - eta0[nz]) / np.abs(eta0[nz])))
+        ident = self.identifier
+        if self._change[0] != ident.updates:    # the estimates move only at an update
+            nz = np.abs(eta0) > 1e-9
+            self._change = ident.updates, float(np.max(np.abs(ident.eta[nz] - eta0[nz]) / np.abs(eta0[nz])))
+        return self._change[1]
+
+
+def guarded_inverse(B: np.ndarray, cutoff: float) -> list[list[float]]:
+    """B^-1, or the pseudo-inverse with singular values below ``cutoff`` times the largest
+    dropped when B is near-singular (no huge command on an unreachable axis), as rows of
+    floats. The law's B is B'_G with each row divided by its channel scale, so dimensionless.
+    (The singular values alone first: when none is below the cutoff the plain inverse is the
+    pseudo-inverse, at a sixth of its cost.)"""
+    B = np.asarray(B, dtype=float)
+    sigma = np.linalg.svd(B, compute_uv=False)
+    if sigma[-1] > cutoff * sigma[0]:
+        return np.linalg.inv(B).tolist()
+    return np.linalg.pinv(B, rcond=cutoff).tolist()
 
 
 def solve_guarded(B: np.ndarray, rhs: np.ndarray, cutoff: float) -> np.ndarray:
-    """B^-1 rhs, or the least-squares solution with singular values below ``cutoff`` times
-    the largest dropped when B is near-singular (no huge command on an unreachable axis).
-    The caller divides each row by its channel scale, so B is dimensionless."""
-    return np.linalg.lstsq(B, rhs, rcond=cutoff)[0]
-
+    """``guarded_inverse(B, cutoff)`` times rhs: the least-squares solution of B x = rhs
+    with the cutoff."""
+    return np.asarray(guarded_inverse(B, cutoff)) @ np.asarray(rhs, dtype=float)

@@ -32,11 +32,29 @@ from ..common.surfaces import SPLIT_SURFACES
 
 @dataclass(frozen=True)
 class Distributor:
-    """P [5 x 4] with the surfaces' position limits [rad] (``surfaces.surface_limits``)."""
+    """P [5 x 4] with the surfaces' position limits [rad] (``surfaces.surface_limits``).
+    ``P``, ``lower`` and ``upper`` are arrays (the allocator, the tests); the per-step
+    methods work on plain floats with the structure of P worked out once (``__post_init__``)."""
 
     P: np.ndarray
     lower: np.ndarray
     upper: np.ndarray
+
+    def __post_init__(self) -> None:
+        used = self.P != 0.0
+        shared = tuple(bool(np.any(used[:, j] & np.any(np.delete(used, j, axis=1), axis=1)))
+                       for j in range(self.P.shape[1]))
+        rows = tuple(int(i) for i in np.flatnonzero(np.any(used[:, list(shared)], axis=1)))
+        clips = {}
+        for j in (j for j, sh in enumerate(shared) if not sh):
+            k = int(np.flatnonzero(used[:, j])[0])
+            clips[j] = tuple(sorted((float(self.lower[k] / self.P[k, j]), float(self.upper[k] / self.P[k, j]))))
+        nonzero = tuple(tuple((j, float(x)) for j, x in enumerate(row) if x != 0.0) for row in self.P)
+        for name, value in (("_nonzero", nonzero),
+                            ("_lower", tuple(float(x) for x in self.lower)),
+                            ("_upper", tuple(float(x) for x in self.upper)),
+                            ("_shared", shared), ("_shared_rows", rows), ("_clips", clips)):
+            object.__setattr__(self, name, value)
 
     @classmethod
     def of(cls, p_e: float, p_ed: float, p_s: float, p_a: float, p_r: float,
@@ -58,40 +76,48 @@ class Distributor:
     @property
     def shared(self) -> np.ndarray:
         """Boolean [4]: the generic inputs that share a surface with another (scaled by M_r)."""
-        used = self.P != 0.0
-        return np.array([bool(np.any(used[:, j] & np.any(np.delete(used, j, axis=1), axis=1)))
-                         for j in range(self.P.shape[1])])
+        return np.array(self._shared)
 
-    def ratio(self, u: np.ndarray) -> np.ndarray:
+    def surfaces(self, u_g: Sequence[float]) -> list[float]:
+        """U = P U_G [5] (eq. 4)."""
+        out = []
+        for row in self._nonzero:
+            x = 0.0
+            for j, p in row:
+                x += p * u_g[j]
+            out.append(x)
+        return out
+
+    def ratio(self, u: Sequence[float]) -> list[float]:
         """M_ri = |U_CDi / U_i,max| [5], against the limit on the side of the command."""
-        limit = np.where(u >= 0.0, self.upper, -self.lower)
-        return np.abs(u) / limit
+        return [x / hi if x >= 0.0 else x / lo for x, lo, hi in zip(u, self._lower, self._upper)]
 
-    def modify(self, u_cg: np.ndarray) -> tuple[np.ndarray, float]:
+    def modify(self, u_cg: Sequence[float]) -> tuple[list[float], float]:
         """(U'_CG, M_r): the generic commands scaled by M_r (eq. 25) over the surfaces of the
         shared generic inputs, the others clipped at their own surface's travel."""
-        shared = self.shared
-        u_shared = self.P[:, shared] @ u_cg[shared]
-        rows = np.any(self.P[:, shared] != 0.0, axis=1)
-        m_r = max(1.0, float(np.max(self.ratio(u_shared)[rows]))) if rows.any() else 1.0
-        out = np.where(shared, u_cg / m_r, u_cg)
-        for j in np.flatnonzero(~shared):
-            col = self.P[:, j]
-            k = int(np.flatnonzero(col)[0])
-            lo, hi = sorted((self.lower[k] / col[k], self.upper[k] / col[k]))
+        shared = self._shared
+        m_r = 1.0
+        if self._shared_rows:
+            u_shared = self.surfaces([u if sh else 0.0 for u, sh in zip(u_cg, shared)])
+            ratio = self.ratio(u_shared)
+            m_r = max(1.0, max(ratio[i] for i in self._shared_rows))
+        out = [u / m_r if sh else u for u, sh in zip(u_cg, shared)]
+        for j, (lo, hi) in self._clips.items():
             out[j] = min(max(out[j], lo), hi)
         return out, m_r
 
-    def usage(self, u: np.ndarray, failed: Sequence[bool]) -> float:
+    def usage(self, u: Sequence[float], failed: Sequence[bool]) -> float:
         """J (eq. 39): sum of |U_i| / U_i,max over the surfaces that have not failed."""
-        ok = ~np.asarray(failed, dtype=bool)
-        return float(np.sum(self.ratio(u)[ok]))
+        return sum(r for r, f in zip(self.ratio(u), failed) if not f)
 
 
-def compensated_commands(u_cd: np.ndarray, u_measured: np.ndarray, time_constants: np.ndarray,
-                         T: float) -> np.ndarray:
+def compensated_commands(u_cd: Sequence[float], u_measured: Sequence[float], time_constants: Sequence[float],
+                         T: float) -> list[float]:
     """Eq. 23: U_C = (I - Lambda^-1/T) U + (Lambda^-1/T) U_CD, so that every servo with its
     own time constant T_i <= T behaves like the imaginary actuator of time constant T (equal
     time constants give U_C = U_CD exactly)."""
-    ratio = time_constants / T
-    return (1.0 - ratio) * u_measured + ratio * u_cd
+    out = []
+    for c, u, tau in zip(u_cd, u_measured, time_constants):
+        ratio = tau / T
+        out.append((1.0 - ratio) * u + ratio * c)
+    return out

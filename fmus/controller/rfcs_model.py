@@ -32,6 +32,7 @@ at the trim mapped through the distributor P (``initial_parameters``).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -60,22 +61,22 @@ class OutputModel:
         self.thrust = thrust
 
     def terms(self, V: float, alpha: float, beta: float, p: float, q: float, r: float,
-              phi: float, theta: float, h: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(k, s, xi): the known parts [4], the scales [4] and the state regressor [6]."""
+              phi: float, theta: float, h: float) -> tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...]]:
+        """(k, s, xi): the known parts [4], the scales [4] and the state regressor [6], as
+        tuples of floats (the law's step is plain Python: numpy's call overhead on vectors
+        of four was most of its cost)."""
         V = max(V, V_MIN)
         qS = 0.5 * density(h) * V * V * self.S
         ca, sa, cb = math.cos(alpha), math.sin(alpha), math.cos(beta)
         cth, sth, cph = math.cos(theta), math.sin(theta), math.cos(phi)
         hx, hy, hz = self.Ixx * p - self.Ixz * r, self.Iyy * q, -self.Ixz * p + self.Izz * r
-        k = np.array([
-            q - math.tan(beta) * (p * ca + r * sa) + (G0 * (ca * cth * cph + sa * sth)
-                                                      - self.thrust * sa / self.m) / (V * cb),
-            -(r * hx - p * hz) / self.Iyy,
-            -self.i13 * (q * hz - r * hy) - self.i33 * (p * hy - q * hx),
-            -self.i11 * (q * hz - r * hy) - self.i13 * (p * hy - q * hx)])
-        s = np.array([-qS / (self.m * V * cb), qS * self.c / self.Iyy, qS * self.b * self.i33,
-                      qS * self.b * self.i11])
-        xi = np.array([1.0, alpha, beta, p * self.b / (2.0 * V), q * self.c / V, r * self.b / (2.0 * V)])
+        k = (q - math.tan(beta) * (p * ca + r * sa) + (G0 * (ca * cth * cph + sa * sth)
+                                                        - self.thrust * sa / self.m) / (V * cb),
+             -(r * hx - p * hz) / self.Iyy,
+             -self.i13 * (q * hz - r * hy) - self.i33 * (p * hy - q * hx),
+             -self.i11 * (q * hz - r * hy) - self.i13 * (p * hy - q * hx))
+        s = (-qS / (self.m * V * cb), qS * self.c / self.Iyy, qS * self.b * self.i33, qS * self.b * self.i11)
+        xi = (1.0, alpha, beta, p * self.b / (2.0 * V), q * self.c / V, r * self.b / (2.0 * V))
         return k, s, xi
 
 
@@ -116,7 +117,18 @@ def initial_parameters(aircraft: Aircraft, axis_of_generic: np.ndarray) -> np.nd
     return eta
 
 
-def rates(k: np.ndarray, s: np.ndarray, xi: np.ndarray, eta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(A', B'_G) of eq. 6 at one state: Ydot = A' + B'_G U_G with the parameters ``eta``."""
+def state_rates(k: Sequence[float], s: Sequence[float], xi: Sequence[float],
+                eta: Sequence[Sequence[float]]) -> list[float]:
+    """A' of eq. 6 [4] at one state with the parameters ``eta`` (4 rows of ``N_PARAMETERS``:
+    the state parameters, then the generic inputs'), plain floats."""
+    x0, x1, x2, x3, x4, x5 = xi
+    return [k_i + s_i * (row[0] * x0 + row[1] * x1 + row[2] * x2 + row[3] * x3 + row[4] * x4 + row[5] * x5)
+            for k_i, s_i, row in zip(k, s, eta)]
+
+
+def rates(k: Sequence[float], s: Sequence[float], xi: Sequence[float],
+          eta: Sequence[Sequence[float]]) -> tuple[list[float], list[list[float]]]:
+    """(A', B'_G) of eq. 6 at one state: Ydot = A' + B'_G U_G with the parameters ``eta``,
+    plain floats: A' [4] (``state_rates``) and B'_G [4 rows of 4]."""
     n = len(REGRESSORS)
-    return k + s * (eta[:, :n] @ xi), s[:, None] * eta[:, n:]
+    return state_rates(k, s, xi, eta), [[s_i * e for e in row[n:]] for s_i, row in zip(s, eta)]

@@ -25,14 +25,13 @@ commands alpha, theta, v and phi. The link ([OchiKanai1991] eq. 35-36):
   the load factor as the pilot expects.
 
 Each raw reference passes a critically damped second-order filter (bandwidth per channel),
-whose states give Y*, Y*' and Y*'' (the law's eq. 8 needs both derivatives).
+whose states give Y*, Y*' and Y*'' (the law's eq. 8 needs both derivatives); plain floats.
 """
 
 from __future__ import annotations
 
 import math
-
-import numpy as np
+from collections.abc import Sequence
 
 from ..common.aircraft import Aircraft
 from ..common.atmosphere import G0, density
@@ -40,26 +39,27 @@ from .common import V_MIN
 
 
 class SecondOrderFilters:
-    """Critically damped y'' = w^2 (u - y) - 2 w y' per channel (semi-implicit steps)."""
+    """Critically damped y'' = w^2 (u - y) - 2 w y' per channel (semi-implicit steps);
+    ``y``, ``yd``, ``ydd`` are lists of floats."""
 
-    def __init__(self, omega: np.ndarray) -> None:
-        self.omega = np.asarray(omega, dtype=float)
-        self.y = np.zeros_like(self.omega)
-        self.yd = np.zeros_like(self.omega)
-        self.ydd = np.zeros_like(self.omega)
+    def __init__(self, omega: Sequence[float]) -> None:
+        self.omega = [float(w) for w in omega]
+        self.y = [0.0] * len(self.omega)
+        self.yd = [0.0] * len(self.omega)
+        self.ydd = [0.0] * len(self.omega)
 
-    def start(self, u: np.ndarray) -> None:
+    def start(self, u: Sequence[float]) -> None:
         """At rest on u."""
-        self.y = np.array(u, dtype=float)
-        self.yd = np.zeros_like(self.y)
-        self.ydd = np.zeros_like(self.y)
+        self.y = [float(x) for x in u]
+        self.yd = [0.0] * len(self.y)
+        self.ydd = [0.0] * len(self.y)
 
-    def step(self, u: np.ndarray, h: float) -> None:
+    def step(self, u: Sequence[float], h: float) -> None:
         """Advance over h [s] towards u."""
-        w = self.omega
-        self.ydd = w * w * (u - self.y) - 2.0 * w * self.yd
-        self.yd = self.yd + h * self.ydd
-        self.y = self.y + h * self.yd
+        ydd = [w * w * (u_i - y) - 2.0 * w * yd for w, u_i, y, yd in zip(self.omega, u, self.y, self.yd)]
+        self.ydd = ydd
+        self.yd = [yd + h * a for yd, a in zip(self.yd, ydd)]
+        self.y = [y + h * v for y, v in zip(self.y, self.yd)]
 
 
 class References:
@@ -67,7 +67,7 @@ class References:
     order alpha, q, r, p, the attitude references ``theta_ref``, ``phi_ref`` [rad] and the
     side velocity's ``v_ref`` [m/s]; ``gains`` are G_q, G_p, G_v [1/s]."""
 
-    def __init__(self, omega: np.ndarray, gains: tuple[float, float, float], aircraft: Aircraft,
+    def __init__(self, omega: Sequence[float], gains: tuple[float, float, float], aircraft: Aircraft,
                  thrust: float) -> None:
         self.filters = SecondOrderFilters(omega)
         self.g_theta, self.g_phi, self.g_v = gains
@@ -106,7 +106,7 @@ class References:
         return (s.p * w + G0 * math.cos(s.theta) * math.sin(s.phi) + side - v_ref_rate
                 - self.g_v * (v - self.v_ref)) / max(u, V_MIN)
 
-    def raw(self, s, p_c: float, q_c: float, beta_c: float, betadot_c: float, h: float) -> np.ndarray:
+    def raw(self, s, p_c: float, q_c: float, beta_c: float, betadot_c: float, h: float) -> list[float]:
         """The raw references [alpha*, q*, r*, p*]; advances theta*, phi* over h [s]."""
         sph, cph = math.sin(s.phi), math.cos(s.phi)
         cph_div = cph if abs(cph) > 0.1 else math.copysign(0.1, cph)
@@ -117,7 +117,7 @@ class References:
         self.theta_ref += h * theta_rate
         self.phi_ref += h * phi_rate
         alpha_ref = self.alpha0 + (self.lift_needed(s, q_c) - self.cl0) / self.CL_a
-        return np.array([alpha_ref, q_ref, self.yaw_rate_needed(s, beta_c, betadot_c), p_ref])
+        return [alpha_ref, q_ref, self.yaw_rate_needed(s, beta_c, betadot_c), p_ref]
 
     def step(self, s, p_c: float, q_c: float, beta_c: float, betadot_c: float, h: float) -> None:
         """One step of the references from the filtered pilot commands (and the sideslip
@@ -125,13 +125,13 @@ class References:
         self.filters.step(self.raw(s, p_c, q_c, beta_c, betadot_c, h), h)
 
     @property
-    def y(self) -> np.ndarray:
+    def y(self) -> list[float]:
         return self.filters.y
 
     @property
-    def yd(self) -> np.ndarray:
+    def yd(self) -> list[float]:
         return self.filters.yd
 
     @property
-    def ydd(self) -> np.ndarray:
+    def ydd(self) -> list[float]:
         return self.filters.ydd
