@@ -175,6 +175,28 @@ def test_trimmed_start_holds_the_trim_without_transient(restructure):
     assert law.identifier.updates == (40 if restructure else 0)
 
 
+def test_an_elevator_input_beyond_its_travel_is_held_there_and_the_pitch_channel_left_out():
+    """limit_handling: U_CG with e beyond its travel holds e on the limit, serves the
+    alpha, r and p channels exactly with s, a, r (B'_G rows over their scales times the
+    input steps / T equal the right-hand sides), and holds the direct lift at +-s_max when
+    it would leave it, still serving r and p exactly."""
+    law = RFCSLaw()
+    law.step(_trim_inputs(), 0.0, 0.01)
+    n = 6
+    B = law.identifier.eta[:, n:]
+    lo, hi = law._e_limits
+    nu = [0.02, -3.0, 0.1, -0.2]
+    u = law._on_limits(hi + 0.5, nu)
+    assert u[0] == hi
+    step = (np.array(u) - np.array(law.u_g)) / law.T
+    assert B[[0, 2, 3]] @ step == pytest.approx(np.array(nu)[[0, 2, 3]], rel=1e-9, abs=1e-12)
+    assert abs(u[1]) <= law.cfg.s_max
+    big = law._on_limits(lo - 1.0, [-50.0, 3.0, 0.1, -0.2])
+    assert big[0] == lo and abs(big[1]) == pytest.approx(law.cfg.s_max)
+    step = (np.array(big) - np.array(law.u_g)) / law.T
+    assert B[[2, 3]] @ step == pytest.approx([0.1, -0.2], rel=1e-9, abs=1e-12)
+
+
 def _allocator():
     from ftfc_fmus.controller.rfcs_allocation import BoundedAllocator
 
@@ -273,3 +295,19 @@ def test_case_a_tracking_errors_settle_and_epsilon_converges(case_a_whole):
     for channel in ("alpha", "q", "r", "p"):
         name = f"controller.eps_{channel}"
         assert _rms(r, name, 120.0, 130.0) < 0.1 * _rms(r, name, 60.0, 65.0), channel
+
+
+@pytest.mark.parametrize("handling", [True, False])
+def test_case_b_with_limit_handling_is_bounded(fmu_dir, root, handling):
+    """Case b (the elevator's nose-down authority gone: no level flight above about 71 m/s):
+    with limit_handling the flight stays bounded (measured: V 46-90.5 m/s after the failure,
+    |phi| below 0.55 rad, no height lost: the pilot's airspeed hold at full thrust climbs);
+    the paper's law (limit_handling false) diverges (V beyond 140 m/s, |phi| past 1.5 rad)."""
+    r = run_scenario(root / "scenarios" / "surfaces" / "ochi-kanai-b.toml", controller="RFCS", out=None,
+                     fmu_dir=fmu_dir, build=False, plots=False,
+                     parameters={"controller.limit_handling": handling}).results
+    t = np.asarray(r.time)
+    after = t >= 60.0
+    V, phi, h = (np.asarray(r[f"airframe.{n}"])[after] for n in ("V", "phi", "h"))
+    bounded = V.min() > 40.0 and V.max() < 95.0 and np.abs(phi).max() < 0.7 and h.min() > 1990.0
+    assert bounded == handling, (V.min(), V.max(), np.abs(phi).max(), h.min())

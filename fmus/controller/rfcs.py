@@ -133,6 +133,14 @@ class RFCSConfig:
                                                "its initial effectiveness, with its sign")
     input_delay: int = param(2, None, "steps between a generic input and its effect on the measured "
                                       "motion (identification; 2 under delayed coupling)")
+    limit_handling: bool = param(True, None, "when the elevator input is beyond its travel: elevator held on the "
+                                             "limit, pitch channel out of the inversion, the direct lift flies the "
+                                             "flight path within s_max (alpha* := alpha); attitude references "
+                                             "within attitude_band (false: the paper's law)")
+    s_max: float = param(0.75, "1", "bound of the direct-lift input while it flies the flight path (the ailerons "
+                                    "keep the rest of their travel for roll)")
+    attitude_band: float = param(0.1, "rad", "theta* and phi* are held within this of the measured attitude "
+                                             "(with limit_handling)")
     singular_cutoff: float = param(1e-3, "1", "relative singular-value cutoff of the B'_G inversion")
     measured_rates: bool = param(True, None, "ydot of the q, r and p outputs from the measured angular "
                                              "accelerations (false: from the identified model)")
@@ -142,7 +150,7 @@ class RFCSConfig:
     def check(self) -> None:
         """Raise ValueError naming the first invalid field and its value."""
         for name in ("p_e", "p_s", "p_a", "p_r", "update_interval", "svf_lambda", "rls_p0", "singular_cutoff",
-                     "rls_input_weight", "min_effectiveness"):
+                     "rls_input_weight", "min_effectiveness", "s_max", "attitude_band"):
             check_gain(name, getattr(self, name), sign=1)
         check_gain("p_ed", self.p_ed)
         if not 0.0 < self.forgetting <= 1.0:
@@ -179,14 +187,17 @@ class RFCSLaw:
                           if cfg.allocator == 1 else None)
         g = self.gains
         self._g1, self._g2, self._measured_rates = g.g1, g.g2, cfg.measured_rates
-        self.refs = References(g.omega, (g.g_theta, g.g_phi, g.g_v), ac, thrust)
+        self.refs = References(g.omega, (g.g_theta, g.g_phi, g.g_v), ac, thrust,
+                               cfg.attitude_band if cfg.limit_handling else math.inf)
         self._p0_scale = self._channel_scales(ac)
+        self._e_limits = (float(self.dist.lower[0]) / cfg.p_e, float(self.dist.upper[0]) / cfg.p_e)
         self.started = False
         self.p_c = self.q_c = self.beta_c = self.r_c = self.betadot_c = 0.0
         self.u_g = [0.0] * len(GENERIC)
         self.u_cd = [0.0] * len(SPLIT_SURFACES)
         self.y = [0.0] * len(GENERIC)
         self.m_r, self.J = 1.0, 0.0
+        self.on_limit = False
         self.identifier: Identifier | None = None
         self._theta = self._phi = self._v = 0.0
 
@@ -238,6 +249,7 @@ class RFCSLaw:
             self.start(s, h)
         self._theta, self._phi, self._v = s.theta, s.phi, max(s.V, V_MIN) * math.sin(s.beta)
         self._filter_commands(s, h)
+        self.refs.alpha_released = self.on_limit
         self.refs.step(s, self.p_c, self.q_c, self.beta_c, self.betadot_c, h)
         terms = self.model.terms(s.V, s.alpha, s.beta, s.p, s.q, s.r, s.phi, s.theta, s.h)
         ident = self.identifier
@@ -291,8 +303,45 @@ class RFCSLaw:
                           for ydd, g1, y, g2, rate, yd, a_dot, sc
                           in zip(refs.ydd, self._g1, self.y, self._g2, rates_now, refs.yd, A_dot, scale))
         T = self.T
-        return [u + T * (m0 * n0 + m1 * n1 + m2 * n2 + m3 * n3)
+        u_cg = [u + T * (m0 * n0 + m1 * n1 + m2 * n2 + m3 * n3)
                 for u, (m0, m1, m2, m3) in zip(u_g, self._inverse())]
+        lo, hi = self._e_limits
+        self.on_limit = self.cfg.limit_handling and not lo <= u_cg[0] <= hi
+        if self.on_limit:
+            # the direct lift flies the flight path instead of alpha: alpha' -> q - q* (gamma' -> q*)
+            n0 = (self._g2[0] * (model_rates[0] - (s.q - refs.y[1])) - A_dot[0]) / scale[0]
+            u_cg = self._on_limits(u_cg[0], [n0, n1, n2, n3])
+        return u_cg
+
+    def _on_limits(self, e: float, nu: list[float]) -> list[float]:
+        """U_CG with the elevator input held on its limit (the nearer one to ``e``) and the
+        pitch channel left out (no input can serve it: the other channels must not be bent
+        to it), the alpha, r and p channels solved for s, a, r; then, if the direct lift
+        leaves +-s_max, it is held there and the alpha channel left out too, r and p solved
+        for a and r (``nu``: the channels' right-hand sides divided by their scales)."""
+        lo, hi = self._e_limits
+        fixed = {0: min(max(e, lo), hi)}
+        u_cg = self._reduced(nu, fixed, (0, 2, 3))
+        s_max = self.cfg.s_max
+        if abs(u_cg[1]) > s_max:
+            fixed[1] = math.copysign(s_max, u_cg[1])
+            u_cg = self._reduced(nu, fixed, (2, 3))
+        return u_cg
+
+    def _reduced(self, nu: list[float], fixed: dict[int, float], channels: tuple[int, ...]) -> list[float]:
+        """U_CG with the generic inputs ``fixed`` (index: value) and the ``channels`` kept,
+        the free inputs by guarded least squares."""
+        n, T, u_g = len(REGRESSORS), self.T, self.u_g
+        B = self.identifier.eta[:, n:]
+        free = [j for j in range(len(GENERIC)) if j not in fixed]
+        rhs = [nu[i] - sum(B[i, j] * (v - u_g[j]) / T for j, v in fixed.items()) for i in channels]
+        x = solve_guarded(B[np.ix_(channels, free)], np.array(rhs), self.cfg.singular_cutoff)
+        out = list(u_g)
+        for j, v in fixed.items():
+            out[j] = v
+        for j, x_j in zip(free, x):
+            out[j] = u_g[j] + T * float(x_j)
+        return out
 
     def _inverse(self) -> list[list[float]]:
         """The guarded inverse of B'_G with its rows divided by their scales, i.e. of the

@@ -18,7 +18,12 @@ commands alpha, theta, v and phi. The link ([OchiKanai1991] eq. 35-36):
       r* = (p w + g cos(theta) sin(phi) + qbar S CY / m - v*' - G_v (v - v*)) / u
   (CY of the state from the data file), so v - v* decays at G_v; in a steady turn r* is the
   turn's yaw rate (turn coordination is built in);
-- alpha* is the angle of attack the commanded motion needs: the lift that makes alpha' = 0
+- theta* and phi* stay within ``band`` of the measured attitude (the law's
+  ``attitude_band`` with its ``limit_handling``): an attitude the aircraft cannot follow
+  (the pitch authority gone) does not run away, and the attitude loops do not wind up;
+- alpha* is the angle of attack the commanded motion needs (or, while the law has
+  ``alpha_released`` it, the measured alpha: the elevator input on its limit, the direct
+  lift flying the flight path instead): the lift that makes alpha' = 0
   at q = q_c (the alpha equation of ``rfcs_model``) at the current speed, attitude and
   altitude, as an increment on the trimmed alpha through CL_a of the data file. In steady
   flight the direct-lift input then has nothing left to do, and in a turn alpha rises with
@@ -68,13 +73,15 @@ class References:
     side velocity's ``v_ref`` [m/s]; ``gains`` are G_q, G_p, G_v [1/s]."""
 
     def __init__(self, omega: Sequence[float], gains: tuple[float, float, float], aircraft: Aircraft,
-                 thrust: float) -> None:
+                 thrust: float, band: float = math.inf) -> None:
         self.filters = SecondOrderFilters(omega)
         self.g_theta, self.g_phi, self.g_v = gains
         ac = aircraft
         self.mass, self.S, self.b, self.CL_a, self.thrust = ac.mass, ac.S, ac.b, ac.aero["CL_a"], thrust
         self.CY = tuple(ac.aero.get(f"CY_{k}", 0.0) for k in ("0", "b", "p", "r"))
         self.theta_ref = self.phi_ref = 0.0
+        self.band = band
+        self.alpha_released = False
         self.v_ref = 0.0
         self.alpha0 = self.cl0 = 0.0
 
@@ -114,9 +121,13 @@ class References:
         phi_rate = p_c + (s.q * sph + s.r * cph) * math.tan(s.theta)
         q_ref = (s.r * sph + self.g_theta * (s.theta - self.theta_ref) + theta_rate) / cph_div
         p_ref = -(s.q * sph + s.r * cph) * math.tan(s.theta) + self.g_phi * (s.phi - self.phi_ref) + phi_rate
-        self.theta_ref += h * theta_rate
-        self.phi_ref += h * phi_rate
-        alpha_ref = self.alpha0 + (self.lift_needed(s, q_c) - self.cl0) / self.CL_a
+        band = self.band
+        self.theta_ref = min(max(self.theta_ref + h * theta_rate, s.theta - band), s.theta + band)
+        self.phi_ref = min(max(self.phi_ref + h * phi_rate, s.phi - band), s.phi + band)
+        if self.alpha_released:
+            alpha_ref = s.alpha
+        else:
+            alpha_ref = self.alpha0 + (self.lift_needed(s, q_c) - self.cl0) / self.CL_a
         return [alpha_ref, q_ref, self.yaw_rate_needed(s, beta_c, betadot_c), p_ref]
 
     def step(self, s, p_c: float, q_c: float, beta_c: float, betadot_c: float, h: float) -> None:
