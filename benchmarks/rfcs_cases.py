@@ -11,10 +11,12 @@ RFCSLaw.step and, for comparison, the other laws' step; thread CPU time per step
 
 Cases (scenarios/surfaces/, failure at 60 s, after window 60-120 s): no failure
 (pattern.toml), case a and case b with restructure, without restructure (parameters frozen)
-and with the allocator option. Per case a PNG with the outputs against their references
-(alpha, theta, v, phi), the surfaces left and right, M_r and J (eq. 25, 39), and epsilon
-(eq. 18, x 50 as in the paper's Fig. 6; of the yaw-rate channel, through which v is
-controlled) and y of the side velocity.
+and with the allocator option; case b also with restructure but without
+``limit_handling`` (the paper's law with this identification; frozen, the law has none).
+Per case a PNG with the outputs against their references (alpha, theta, v, phi), the
+surfaces left and right, M_r and J (eq. 25, 39), and epsilon (eq. 18, x 50 as in the
+paper's Fig. 6; of the yaw-rate channel, through which v is controlled) and y of the side
+velocity.
 """
 
 from __future__ import annotations
@@ -40,6 +42,7 @@ CASES: dict[str, tuple[str, dict[str, object]]] = {
     "b": ("ochi-kanai-b.toml", {}),
     "b-frozen": ("ochi-kanai-b.toml", {"controller.restructure": False}),
     "b-allocator": ("ochi-kanai-b.toml", {"controller.allocator": 1}),
+    "b-paper": ("ochi-kanai-b.toml", {"controller.limit_handling": False}),
 }
 """Case name: (scenario in scenarios/surfaces/, RFCS parameters)."""
 WINDOWS = ((60.0, 65.0), (65.0, 90.0), (90.0, 120.0), (120.0, 130.0))
@@ -113,8 +116,12 @@ def error_rows(r) -> list[str]:
             x = column(r, f"controller.{kind}_{name}")
             cells = [np.sqrt(np.mean(x[(t >= a) & (t < b)] ** 2)) for a, b in WINDOWS]
             rows.append(f"{kind}_{name}: " + "  ".join(f"{c:.3g}" for c in cells))
-    rows.append(f"max M_r after 60 s: {np.max(column(r, 'controller.M_r')[t >= 60.0]):.3g}; "
-                f"altitude change 60-130 s: {np.ptp(column(r, 'airframe.h')[t >= 60.0]):.0f} m")
+    after = t >= 60.0
+    h, V, phi = column(r, "airframe.h")[after], column(r, "airframe.V")[after], column(r, "airframe.phi")[after]
+    rows.append(f"max M_r after 60 s: {np.max(column(r, 'controller.M_r')[after]):.3g}; "
+                f"height after 60 s: lowest {h.min() - h[0]:+.0f} m, highest {h.max() - h[0]:+.0f} m, "
+                f"at the end {h[-1] - h[0]:+.0f} m; V {V.min():.1f}-{V.max():.1f} m/s; "
+                f"largest |phi| {np.abs(phi).max():.2f} rad")
     return rows
 
 

@@ -133,10 +133,10 @@ class RFCSConfig:
                                                "its initial effectiveness, with its sign")
     input_delay: int = param(2, None, "steps between a generic input and its effect on the measured "
                                       "motion (identification; 2 under delayed coupling)")
-    limit_handling: bool = param(True, None, "when the elevator input is beyond its travel: elevator held on the "
-                                             "limit, pitch channel out of the inversion, the direct lift flies the "
-                                             "flight path within s_max (alpha* := alpha); attitude references "
-                                             "within attitude_band (false: the paper's law)")
+    limit_handling: bool = param(True, None, "with restructure: when the elevator input is beyond its travel, "
+                                             "elevator held on the limit, pitch channel out of the inversion, the "
+                                             "direct lift flies the flight path within s_max (alpha* := alpha); "
+                                             "attitude references within attitude_band (false: the paper's law)")
     s_max: float = param(0.75, "1", "bound of the direct-lift input while it flies the flight path (the ailerons "
                                     "keep the rest of their travel for roll)")
     attitude_band: float = param(0.1, "rad", "theta* and phi* are held within this of the measured attitude "
@@ -187,8 +187,9 @@ class RFCSLaw:
                           if cfg.allocator == 1 else None)
         g = self.gains
         self._g1, self._g2, self._measured_rates = g.g1, g.g2, cfg.measured_rates
+        self._limit_handling = cfg.limit_handling and cfg.restructure
         self.refs = References(g.omega, (g.g_theta, g.g_phi, g.g_v), ac, thrust,
-                               cfg.attitude_band if cfg.limit_handling else math.inf)
+                               cfg.attitude_band if self._limit_handling else math.inf)
         self._p0_scale = self._channel_scales(ac)
         self._e_limits = (float(self.dist.lower[0]) / cfg.p_e, float(self.dist.upper[0]) / cfg.p_e)
         self.started = False
@@ -306,7 +307,7 @@ class RFCSLaw:
         u_cg = [u + T * (m0 * n0 + m1 * n1 + m2 * n2 + m3 * n3)
                 for u, (m0, m1, m2, m3) in zip(u_g, self._inverse())]
         lo, hi = self._e_limits
-        self.on_limit = self.cfg.limit_handling and not lo <= u_cg[0] <= hi
+        self.on_limit = self._limit_handling and not lo <= u_cg[0] <= hi
         if self.on_limit:
             # the direct lift flies the flight path instead of alpha: alpha' -> q - q* (gamma' -> q*)
             n0 = (self._g2[0] * (model_rates[0] - (s.q - refs.y[1])) - A_dot[0]) / scale[0]
