@@ -301,7 +301,7 @@ def test_case_a_tracking_errors_settle_and_epsilon_converges(case_a_whole):
 def test_case_b_with_limit_handling_is_bounded(fmu_dir, root, handling):
     """Case b (the elevator's nose-down authority gone: no level flight above about 71 m/s):
     with limit_handling the flight stays bounded (measured: V 46-90.5 m/s after the failure,
-    |phi| below 0.55 rad, no height lost: the pilot's airspeed hold at full thrust climbs);
+    |phi| up to 0.60 rad, no height lost: the pilot's airspeed hold at full thrust climbs);
     the paper's law (limit_handling false) diverges (V beyond 140 m/s, |phi| past 1.5 rad)."""
     r = run_scenario(root / "scenarios" / "surfaces" / "ochi-kanai-b.toml", controller="RFCS", out=None,
                      fmu_dir=fmu_dir, build=False, plots=False,

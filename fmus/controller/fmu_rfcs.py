@@ -3,7 +3,7 @@
 Commands the five surfaces directly (outputs ``<surface>_cmd``: the master then sets the
 actuators' ``surface_commands``); the axis outputs de_cmd, da_cmd give the same commands as
 axis deflections for recording. Reads the pilot commands, the states, the five measured
-surfaces (eq. 23) and their failure flags (J, the allocator); no identifier estimates, no
+surfaces (eq. 23) and their failure flags (J, the allocator, the covariance reset); no identifier estimates, no
 reset. Records the references, the tracking errors y and identification errors epsilon
 (eq. 18) per output, M_r (eq. 25), J (eq. 39) and the generic inputs.
 """

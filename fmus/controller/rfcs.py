@@ -52,7 +52,8 @@ ALLOCATOR_REGULARIZATION = 1e-3
 DERIVATIVE_STEP = 1e-4
 """[s] time step of the forward difference along the model's state derivative (eq. 7b)."""
 FAILED = tuple(f"{s}_failed" for s in SPLIT_SURFACES)
-"""The surface failure flags (J of eq. 39 counts the healthy surfaces; the allocator drops failed ones)."""
+"""The surface failure flags (J of eq. 39 counts the healthy surfaces; the allocator drops failed ones; a
+rising flag returns the identification's covariance to its start)."""
 
 
 def default_thrust() -> float:
