@@ -111,6 +111,39 @@ def test_rls_finds_the_parameters_of_a_linear_model():
     assert rls.eta == pytest.approx(truth, abs=1e-4)   # the prior at P0 = 1e4 biases by ~1/(P0 N)
 
 
+def test_an_unexcited_direction_at_its_bound_does_not_stop_the_excited_ones():
+    """Only the first regressor is excited; the second's covariance winds up to its bound
+    under forgetting. Bounding it must leave the first direction's covariance alone, so a
+    later change of the first parameter is still tracked (a uniform scaling of the whole
+    matrix had shrunk it to 5e-4 and the estimate moved by 0.025 in 50 updates)."""
+    rls = ChannelRLS(np.zeros((1, 2)), np.array([[1.0, 1.0]]), 0.99)
+    phi = np.array([[1.0, 0.0]])
+    for _ in range(2000):
+        rls.update(phi, np.array([0.0]))
+    assert rls.P[0, 1, 1] == pytest.approx(1.0) and rls.P[0, 0, 0] > 5e-3
+    for _ in range(50):
+        rls.update(phi, np.array([1.0]))
+    assert rls.eta[0, 0] > 0.3
+
+
+def test_a_failure_flag_returns_the_covariance_to_its_start():
+    """The rising edge of a surface's failure flag resets every channel's covariance (what
+    it had learnt of the healthy aircraft is stale); a flag that stays on does not again."""
+    s = _trim_inputs()
+    law = RFCSLaw()
+    for k in range(100):
+        law.step(s, 0.01 * k, 0.01)
+    start = np.array([np.diag(p) for p in law.identifier.rls.p_max])
+    assert not np.allclose(law.identifier.rls.P, start)
+    s.de_left_failed = True
+    law.step(s, 1.0, 0.01)
+    # the reset comes before this step's filtering; no update on this step (every 5th)
+    assert np.array_equal(law.identifier.rls.P, start)
+    for k in range(101, 200):
+        law.step(s, 0.01 * k, 0.01)
+    assert not np.allclose(law.identifier.rls.P, start)
+
+
 def test_a_near_singular_effectiveness_gets_no_huge_command():
     """An axis left without effector (a zero column and row) gets no command; the others
     are solved exactly."""
@@ -140,6 +173,28 @@ def test_trimmed_start_holds_the_trim_without_transient(restructure):
     assert np.max(np.abs(law.epsilon)) < 1e-9
     assert law.parameter_change() < 1e-9
     assert law.identifier.updates == (40 if restructure else 0)
+
+
+def test_an_elevator_input_beyond_its_travel_is_held_there_and_the_pitch_channel_left_out():
+    """limit_handling: U_CG with e beyond its travel holds e on the limit, serves the
+    alpha, r and p channels exactly with s, a, r (B'_G rows over their scales times the
+    input steps / T equal the right-hand sides), and holds the direct lift at +-s_max when
+    it would leave it, still serving r and p exactly."""
+    law = RFCSLaw()
+    law.step(_trim_inputs(), 0.0, 0.01)
+    n = 6
+    B = law.identifier.eta[:, n:]
+    lo, hi = law._e_limits
+    nu = [0.02, -3.0, 0.1, -0.2]
+    u = law._on_limits(hi + 0.5, nu)
+    assert u[0] == hi
+    step = (np.array(u) - np.array(law.u_g)) / law.T
+    assert B[[0, 2, 3]] @ step == pytest.approx(np.array(nu)[[0, 2, 3]], rel=1e-9, abs=1e-12)
+    assert abs(u[1]) <= law.cfg.s_max
+    big = law._on_limits(lo - 1.0, [-50.0, 3.0, 0.1, -0.2])
+    assert big[0] == lo and abs(big[1]) == pytest.approx(law.cfg.s_max)
+    step = (np.array(big) - np.array(law.u_g)) / law.T
+    assert B[[2, 3]] @ step == pytest.approx([0.1, -0.2], rel=1e-9, abs=1e-12)
 
 
 def _allocator():
@@ -211,3 +266,48 @@ def test_m_r_above_one_only_with_a_surface_on_its_limit_and_eq_4_holds(case_a):
     healthy = [1, 2, 3]          # de_right, da_left, da_right (de_left locked, rudder at half effectiveness)
     # from the first step on (at t = 0 the outputs hold their start values)
     assert np.max(np.abs(measured[delay + 1:, healthy] - predicted[1:, healthy])) < 1e-9
+
+
+@pytest.fixture(scope="module")
+def case_a_whole(fmu_dir, root):
+    """Case a flown to its end (130 s)."""
+    return run_scenario(root / "scenarios" / "surfaces" / "ochi-kanai-a.toml", controller="RFCS", out=None,
+                        fmu_dir=fmu_dir, build=False, plots=False).results
+
+
+def _rms(r, name: str, start: float, stop: float) -> float:
+    t = np.asarray(r.time)
+    x = np.asarray(r[name])[(t >= start) & (t < stop)]
+    return float(np.sqrt(np.mean(x * x)))
+
+
+def test_case_a_tracking_errors_settle_and_epsilon_converges(case_a_whole):
+    """Case a ([OchiKanai1991] Fig. 6): the four tracking errors settle (RMS over the last
+    10 s; measured alpha, theta 4e-4 rad, v 0.026 m/s, phi 3e-4 rad, where the first version
+    kept alpha and theta at 0.027 and 0.024 rad) and every channel's identification error
+    falls by more than ten times from the first 5 s after the failure to the last 10 s
+    (measured: pitch 0.010 -> 0.0002)."""
+    r = case_a_whole
+    assert _rms(r, "controller.y_alpha", 120.0, 130.0) < 2e-3
+    assert _rms(r, "controller.y_theta", 120.0, 130.0) < 2e-3
+    assert _rms(r, "controller.y_v", 120.0, 130.0) < 0.1
+    assert _rms(r, "controller.y_phi", 120.0, 130.0) < 2e-3
+    for channel in ("alpha", "q", "r", "p"):
+        name = f"controller.eps_{channel}"
+        assert _rms(r, name, 120.0, 130.0) < 0.1 * _rms(r, name, 60.0, 65.0), channel
+
+
+@pytest.mark.parametrize("handling", [True, False])
+def test_case_b_with_limit_handling_is_bounded(fmu_dir, root, handling):
+    """Case b (the elevator's nose-down authority gone: no level flight above about 71 m/s):
+    with limit_handling the flight stays bounded (measured: V 46-90.5 m/s after the failure,
+    |phi| up to 0.60 rad, no height lost: the pilot's airspeed hold at full thrust climbs);
+    the paper's law (limit_handling false) diverges (V beyond 140 m/s, |phi| past 1.5 rad)."""
+    r = run_scenario(root / "scenarios" / "surfaces" / "ochi-kanai-b.toml", controller="RFCS", out=None,
+                     fmu_dir=fmu_dir, build=False, plots=False,
+                     parameters={"controller.limit_handling": handling}).results
+    t = np.asarray(r.time)
+    after = t >= 60.0
+    V, phi, h = (np.asarray(r[f"airframe.{n}"])[after] for n in ("V", "phi", "h"))
+    bounded = V.min() > 40.0 and V.max() < 95.0 and np.abs(phi).max() < 0.7 and h.min() > 1990.0
+    assert bounded == handling, (V.min(), V.max(), np.abs(phi).max(), h.min())

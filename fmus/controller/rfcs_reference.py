@@ -18,21 +18,25 @@ commands alpha, theta, v and phi. The link ([OchiKanai1991] eq. 35-36):
       r* = (p w + g cos(theta) sin(phi) + qbar S CY / m - v*' - G_v (v - v*)) / u
   (CY of the state from the data file), so v - v* decays at G_v; in a steady turn r* is the
   turn's yaw rate (turn coordination is built in);
-- alpha* is the angle of attack the commanded motion needs: the lift that makes alpha' = 0
+- theta* and phi* stay within ``band`` of the measured attitude (the law's
+  ``attitude_band`` with its ``limit_handling``): an attitude the aircraft cannot follow
+  (the pitch authority gone) does not run away, and the attitude loops do not wind up;
+- alpha* is the angle of attack the commanded motion needs (or, while the law has
+  ``alpha_released`` it, the measured alpha: the elevator input on its limit, the direct
+  lift flying the flight path instead): the lift that makes alpha' = 0
   at q = q_c (the alpha equation of ``rfcs_model``) at the current speed, attitude and
   altitude, as an increment on the trimmed alpha through CL_a of the data file. In steady
   flight the direct-lift input then has nothing left to do, and in a turn alpha rises with
   the load factor as the pilot expects.
 
 Each raw reference passes a critically damped second-order filter (bandwidth per channel),
-whose states give Y*, Y*' and Y*'' (the law's eq. 8 needs both derivatives).
+whose states give Y*, Y*' and Y*'' (the law's eq. 8 needs both derivatives); plain floats.
 """
 
 from __future__ import annotations
 
 import math
-
-import numpy as np
+from collections.abc import Sequence
 
 from ..common.aircraft import Aircraft
 from ..common.atmosphere import G0, density
@@ -40,26 +44,27 @@ from .common import V_MIN
 
 
 class SecondOrderFilters:
-    """Critically damped y'' = w^2 (u - y) - 2 w y' per channel (semi-implicit steps)."""
+    """Critically damped y'' = w^2 (u - y) - 2 w y' per channel (semi-implicit steps);
+    ``y``, ``yd``, ``ydd`` are lists of floats."""
 
-    def __init__(self, omega: np.ndarray) -> None:
-        self.omega = np.asarray(omega, dtype=float)
-        self.y = np.zeros_like(self.omega)
-        self.yd = np.zeros_like(self.omega)
-        self.ydd = np.zeros_like(self.omega)
+    def __init__(self, omega: Sequence[float]) -> None:
+        self.omega = [float(w) for w in omega]
+        self.y = [0.0] * len(self.omega)
+        self.yd = [0.0] * len(self.omega)
+        self.ydd = [0.0] * len(self.omega)
 
-    def start(self, u: np.ndarray) -> None:
+    def start(self, u: Sequence[float]) -> None:
         """At rest on u."""
-        self.y = np.array(u, dtype=float)
-        self.yd = np.zeros_like(self.y)
-        self.ydd = np.zeros_like(self.y)
+        self.y = [float(x) for x in u]
+        self.yd = [0.0] * len(self.y)
+        self.ydd = [0.0] * len(self.y)
 
-    def step(self, u: np.ndarray, h: float) -> None:
+    def step(self, u: Sequence[float], h: float) -> None:
         """Advance over h [s] towards u."""
-        w = self.omega
-        self.ydd = w * w * (u - self.y) - 2.0 * w * self.yd
-        self.yd = self.yd + h * self.ydd
-        self.y = self.y + h * self.yd
+        ydd = [w * w * (u_i - y) - 2.0 * w * yd for w, u_i, y, yd in zip(self.omega, u, self.y, self.yd)]
+        self.ydd = ydd
+        self.yd = [yd + h * a for yd, a in zip(self.yd, ydd)]
+        self.y = [y + h * v for y, v in zip(self.y, self.yd)]
 
 
 class References:
@@ -67,14 +72,16 @@ class References:
     order alpha, q, r, p, the attitude references ``theta_ref``, ``phi_ref`` [rad] and the
     side velocity's ``v_ref`` [m/s]; ``gains`` are G_q, G_p, G_v [1/s]."""
 
-    def __init__(self, omega: np.ndarray, gains: tuple[float, float, float], aircraft: Aircraft,
-                 thrust: float) -> None:
+    def __init__(self, omega: Sequence[float], gains: tuple[float, float, float], aircraft: Aircraft,
+                 thrust: float, band: float = math.inf) -> None:
         self.filters = SecondOrderFilters(omega)
         self.g_theta, self.g_phi, self.g_v = gains
         ac = aircraft
         self.mass, self.S, self.b, self.CL_a, self.thrust = ac.mass, ac.S, ac.b, ac.aero["CL_a"], thrust
         self.CY = tuple(ac.aero.get(f"CY_{k}", 0.0) for k in ("0", "b", "p", "r"))
         self.theta_ref = self.phi_ref = 0.0
+        self.band = band
+        self.alpha_released = False
         self.v_ref = 0.0
         self.alpha0 = self.cl0 = 0.0
 
@@ -106,7 +113,7 @@ class References:
         return (s.p * w + G0 * math.cos(s.theta) * math.sin(s.phi) + side - v_ref_rate
                 - self.g_v * (v - self.v_ref)) / max(u, V_MIN)
 
-    def raw(self, s, p_c: float, q_c: float, beta_c: float, betadot_c: float, h: float) -> np.ndarray:
+    def raw(self, s, p_c: float, q_c: float, beta_c: float, betadot_c: float, h: float) -> list[float]:
         """The raw references [alpha*, q*, r*, p*]; advances theta*, phi* over h [s]."""
         sph, cph = math.sin(s.phi), math.cos(s.phi)
         cph_div = cph if abs(cph) > 0.1 else math.copysign(0.1, cph)
@@ -114,10 +121,14 @@ class References:
         phi_rate = p_c + (s.q * sph + s.r * cph) * math.tan(s.theta)
         q_ref = (s.r * sph + self.g_theta * (s.theta - self.theta_ref) + theta_rate) / cph_div
         p_ref = -(s.q * sph + s.r * cph) * math.tan(s.theta) + self.g_phi * (s.phi - self.phi_ref) + phi_rate
-        self.theta_ref += h * theta_rate
-        self.phi_ref += h * phi_rate
-        alpha_ref = self.alpha0 + (self.lift_needed(s, q_c) - self.cl0) / self.CL_a
-        return np.array([alpha_ref, q_ref, self.yaw_rate_needed(s, beta_c, betadot_c), p_ref])
+        band = self.band
+        self.theta_ref = min(max(self.theta_ref + h * theta_rate, s.theta - band), s.theta + band)
+        self.phi_ref = min(max(self.phi_ref + h * phi_rate, s.phi - band), s.phi + band)
+        if self.alpha_released:
+            alpha_ref = s.alpha
+        else:
+            alpha_ref = self.alpha0 + (self.lift_needed(s, q_c) - self.cl0) / self.CL_a
+        return [alpha_ref, q_ref, self.yaw_rate_needed(s, beta_c, betadot_c), p_ref]
 
     def step(self, s, p_c: float, q_c: float, beta_c: float, betadot_c: float, h: float) -> None:
         """One step of the references from the filtered pilot commands (and the sideslip
@@ -125,13 +136,13 @@ class References:
         self.filters.step(self.raw(s, p_c, q_c, beta_c, betadot_c, h), h)
 
     @property
-    def y(self) -> np.ndarray:
+    def y(self) -> list[float]:
         return self.filters.y
 
     @property
-    def yd(self) -> np.ndarray:
+    def yd(self) -> list[float]:
         return self.filters.yd
 
     @property
-    def ydd(self) -> np.ndarray:
+    def ydd(self) -> list[float]:
         return self.filters.ydd
