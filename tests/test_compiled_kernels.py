@@ -164,7 +164,8 @@ def test_the_fmus_fly_the_same_flight_both_ways(fmu_dir, monkeypatch):
     for mode in ("python", "compiled"):
         monkeypatch.setenv(kernels.ENVIRONMENT_VARIABLE, mode)     # compiled: an error if unavailable
         runs[mode] = run_scenario(ROOT / "scenarios" / "smoke.toml", controller="ANDI", out=None, fmu_dir=fmu_dir,
-                                  build=False, plots=False, stop_time=8.0)
+                                  build=False, plots=False, stop_time=8.0,
+                                  parameters={"identifier.compiled": False})   # to a bound: test_compiled_identifier.py
     python, fast = runs["python"].results, runs["compiled"].results
     assert python.names == fast.names
     for name in python.names:

@@ -389,7 +389,7 @@ def test_fmu_validates_and_has_the_contract_interface(identifier_fmu):
         by.setdefault(v.causality, []).append(v.name)
     assert tuple(by["input"]) == IDENTIFIER_INPUTS
     assert set(IDENTIFIER_OUTPUTS) <= set(by["output"])
-    assert set(by["parameter"]) == set(PARAMETERS)
+    assert set(by["parameter"]) == set(PARAMETERS) | {"compiled"}      # compiled: test_compiled_identifier.py
     types = {v.name: v.type for v in md.modelVariables}
     assert types["resets_L"] == "Integer" and types["fault_detected"] == "Boolean"
     assert all(types[n] == "Real" for n in REAL_OUTPUTS)
@@ -414,7 +414,7 @@ def test_fmu_equals_the_model_module(identifier_fmu):
     flight = data.hardover(noisy=True)
     n = 4700
     ref = identify(flight["time"][:n], {k: flight[k][:n] for k in IDENTIFIER_INPUTS}, **CAL)
-    s = Slave(identifier_fmu, parameters=CAL)
+    s = Slave(identifier_fmu, parameters={**CAL, "compiled": False})   # the compiled path: test_compiled_identifier.py
     names = ("Cl_da", "CX_a2", "mavg_N", "acorr_L", "var_Y", "threshold_N", "innov_M", "resets_L",
              "fault_detected")
     got = {name: [s.get(name)] for name in names}

@@ -1,8 +1,9 @@
 """pythonfmu adapter of the identifier: Identifier.fmu (no identification code here).
 
 Inputs ``contract.IDENTIFIER_INPUTS``, outputs ``contract.IDENTIFIER_OUTPUTS`` plus
-``updates``; parameters ``settings.PARAMETERS``. One RLS update per communication step on the
-inputs present at the start of the step; outputs change only in do_step.
+``updates``; parameters ``settings.PARAMETERS`` and ``compiled`` (the compiled kernel,
+``compiled.identifier_model``). One RLS update per communication step on the inputs present at
+the start of the step; outputs change only in do_step.
 """
 
 from __future__ import annotations
@@ -12,6 +13,8 @@ from operator import itemgetter
 
 from ..common.contract import CHANNELS, IDENTIFIER_INPUTS, IDENTIFIER_OUTPUTS
 from ..common.fmi import ComponentSlave, ParameterError
+from ..common.kernels import PARAMETER, PARAMETER_TEXT
+from .compiled import identifier_model
 from .model import REAL_OUTPUTS, IdentifierModel
 from .settings import PARAMETERS, SettingsError
 
@@ -32,6 +35,7 @@ class Identifier(ComponentSlave):
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
         self.declare_parameters(PARAMETERS)
+        self.boolean(PARAMETER, True, "parameter", PARAMETER_TEXT)
         for name in IDENTIFIER_INPUTS:
             self.signal(name, "input")
         for name in IDENTIFIER_OUTPUTS:
@@ -43,11 +47,15 @@ class Identifier(ComponentSlave):
 
     def initialize(self) -> None:
         try:
-            self._model = IdentifierModel(**{name: getattr(self, name) for name in PARAMETERS})
+            model = IdentifierModel(**{name: getattr(self, name) for name in PARAMETERS})
         except SettingsError as exc:
             raise ParameterError(str(exc)) from None
+        self._model = identifier_model(model, self.compiled, self._log_kernel)
         self._published_resets = -1
         self._publish()
+
+    def _log_kernel(self, message: str) -> None:
+        self.log(f"{self.instance_name}: {message}")
 
     def _publish(self) -> None:
         m = self._model
