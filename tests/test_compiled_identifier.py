@@ -36,8 +36,13 @@ PER_STEP_BOUND = 1e-12
 inputs: 4.4e-13, in s = lambda + a'P a; see ``_step_differences``)."""
 FLIGHT_BOUND = 1e-6
 """Free-running over the validation flight's inputs, the largest relative difference of a
-published estimate (floor COEFFICIENT_FLOOR) measured 6.3e-8: the first seconds' identification from P0 =
-1e6 amplifies the last-bit differences of single steps (docs/architecture.md#compiled-kernels)."""
+published estimate (floor COEFFICIENT_FLOOR) measured 3.0e-8: the first seconds' identification
+from P0 = 1e6 amplifies the last-bit differences of single steps
+(docs/architecture.md#compiled-kernels)."""
+CLOSED_LOOP_BOUND = 1e-9
+"""ANDI's closed loop (it flies the estimates): the largest relative difference (floor
+COEFFICIENT_FLOOR) of an airframe output between the compiled and the Python identifier,
+measured 2.2e-11 over the validation flight."""
 COEFFICIENT_FLOOR = 1e-2
 """Absolute floor of the quantities in coefficient units (estimates, regressors and measured
 coefficients, innovations, residuals): a value below it counts as 1e-2, about the smallest
@@ -102,8 +107,8 @@ def _sync(source: IdentifierModel, target: IdentifierModel) -> None:
                 continue
             if isinstance(value, np.ndarray):
                 np.copyto(getattr(dst, name), value)
-            else:
-                setattr(dst, name, copy.copy(value))
+            else:                           # the lists (history, reset times) copied, the rest immutable
+                setattr(dst, name, list(value) if isinstance(value, list) else value)
 
 
 def _covariance_scale(m: IdentifierModel) -> np.ndarray:
@@ -129,6 +134,15 @@ def _coefficients(m: IdentifierModel) -> np.ndarray:
 def _innovations(m: IdentifierModel) -> np.ndarray:
     """What the monitors watch: the normalized innovations (threshold_mode 1) or the published ones."""
     return m._nu if m._normalized else m.report[0]
+
+
+def _monitors_copy(m: InnovationMonitors) -> InnovationMonitors:
+    """A copy of the monitors with their own ring and sums (the rest is constant or scratch)."""
+    clone = copy.copy(m)
+    for name in ("ring", "sums", "_gathered", "_mean"):
+        setattr(clone, name, getattr(m, name).copy())
+    clone._make_views()
+    return clone
 
 
 def _assert_monitors_exact(before: InnovationMonitors, m: IdentifierModel) -> None:
@@ -176,7 +190,7 @@ def _lockstep(python: IdentifierModel, fast: IdentifierModel, times, rows) -> di
     worst: dict = {}
     for t, row in zip(times, rows):
         _sync(python, fast)
-        before, monitors = _covariance_scale(python), copy.deepcopy(python.monitors)
+        before, monitors = _covariance_scale(python), _monitors_copy(python.monitors)
         updated = python.step_signals(t, *row)
         assert fast.step_signals(t, *row) == updated, t
         if updated:
@@ -231,12 +245,13 @@ def test_the_compiled_identifier_flies_the_validation_flight_as_the_python_one(i
 @pytest.mark.parametrize("name", CONFIGURATIONS)
 def test_every_configuration_steps_as_the_python_model(identifier_kernel, name):
     flight = data.hardover(noisy=True)
-    rows = np.column_stack([flight[s] for s in IDENTIFIER_INPUTS]).tolist()
+    n = 6000                                            # 60 s: the hardover at 45 s, the resets after it
+    rows = np.column_stack([flight[s][:n] for s in IDENTIFIER_INPUTS]).tolist()
     rows[3][0] = 0.0                                    # a skipped sample (V < V_min)
     rows[4][5] = math.nan                               # and a non-finite one
     python = IdentifierModel(**CONFIGURATIONS[name])
     fast = _twin(python, identifier_kernel)
-    worst = _lockstep(python, fast, flight["time"].tolist(), rows)
+    worst = _lockstep(python, fast, flight["time"][:n].tolist(), rows)
     assert max(worst.values()) <= PER_STEP_BOUND, worst
     assert python.updates == len(rows) - 2
     if python.monitor:
@@ -337,3 +352,20 @@ def test_the_fmu_runs_the_compiled_identifier_unless_told_otherwise(fmu_dir, ide
             reference.estimates()["Cl_da"], *reference.report[[0, 5], [4, 1]].tolist()], enabled
         assert s.get("resets_L") == 1 and s.get("fault_detected")
         s.close()
+
+
+def test_the_closed_loop_with_the_compiled_identifier_is_the_python_one_to_the_bound(fmu_dir):
+    from ftfc.run import run_scenario
+
+    runs = {enabled: run_scenario(ROOT / "scenarios" / "smoke.toml", controller="ANDI", out=None, fmu_dir=fmu_dir,
+                                  build=False, plots=False, parameters={"identifier.compiled": enabled}).results
+            for enabled in (True, False)}
+    fast, python = runs[True], runs[False]
+    assert fast.names == python.names
+    worst = {}
+    for name in fast.names:
+        group = name.split(".")[0]
+        worst[group] = max(worst.get(group, 0.0), _relative(fast[name], python[name], COEFFICIENT_FLOOR))
+    assert worst["airframe"] <= CLOSED_LOOP_BOUND and worst["identifier"] <= FLIGHT_BOUND, worst
+    if kernels.mode() != "python":
+        assert worst["identifier"] > 0.0         # the compiled identifier flew
