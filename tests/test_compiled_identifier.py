@@ -369,3 +369,44 @@ def test_the_closed_loop_with_the_compiled_identifier_is_the_python_one_to_the_b
     assert worst["airframe"] <= CLOSED_LOOP_BOUND and worst["identifier"] <= FLIGHT_BOUND, worst
     if kernels.mode() != "python":
         assert worst["identifier"] > 0.0         # the compiled identifier flew
+
+
+_STEP_ONE_SECOND = """
+import sys, fmpy
+messages = []
+try:
+    res = fmpy.simulate_fmu(sys.argv[1], stop_time=1.0, output=["updates"], debug_logging=True,
+                            start_values={"V": 90.0, "h": 2000.0},
+                            logger=lambda *args: messages.append(args[-1].decode()))
+    print("updates", res["updates"][-1], "|", " | ".join(m for m in messages if "identifier:" in m))
+except Exception:
+    print("failed:", " | ".join(m for m in messages if "Kernel" in m))
+"""
+
+
+def test_without_a_compiler_the_identifier_fmu_flies_in_python_and_says_why(tmp_path, monkeypatch):
+    import json
+    import os
+    import subprocess
+    import sys
+    import zipfile
+
+    from ftfc.build import build_fmu
+    from ftfc.system import FMUS
+
+    monkeypatch.setenv("CC", str(tmp_path / "no-such-compiler"))
+    fmu = build_fmu(next(s for s in FMUS if s.identifier == "Identifier"), tmp_path, log=lambda message: None)
+    with zipfile.ZipFile(fmu) as zf:
+        assert json.loads(zf.read("resources/ftfc_build.json"))["kernels"] == []
+
+    def step(mode: str) -> str:
+        env = {**os.environ, kernels.ENVIRONMENT_VARIABLE: mode}
+        return subprocess.run([sys.executable, "-c", _STEP_ONE_SECOND, str(fmu)], env=env, capture_output=True,
+                              text=True, timeout=300).stdout.strip()
+
+    flown = step("auto")
+    assert flown.startswith("updates ") and int(flown.split()[1]) > 0, flown         # it updated, in Python
+    assert ("identifier: the Python model runs: ftfcfmu_identifier.identifier.identifier_kernel: compiled kernel "
+            "not available") in flown
+    refused = step("compiled")
+    assert refused.startswith("failed:") and "KernelUnavailable" in refused
