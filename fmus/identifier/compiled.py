@@ -137,6 +137,7 @@ def kernel_parameters(m: IdentifierModel) -> bytes:
 
 
 def _array(m: IdentifierModel, path: str | None):
+    """The array of ``m`` at the attribute ``path`` of ``ARRAYS``."""
     if path is None:
         return filters._MEASURED
     return functools.reduce(getattr, path.split("."), m)
