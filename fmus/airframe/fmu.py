@@ -15,7 +15,7 @@ from .damage_schedule import DAMAGE_PARAMETERS, DamageSchedule
 from .ground_effect import GroundEffect
 from .model import CROSS_EFFECTS, OUTPUT_NAMES, STATE_NAMES, AirframeModel
 from .sensors import MEASURED, NOISY_SIGNALS, SensorNoise
-from .trim import TrimError, default_trim, trim
+from .trim import TrimError, crab_heading, default_trim, trim
 
 _STATES = STATE_NAMES[:-1]
 """The states published as outputs: all but z_d, which is published as h."""
@@ -37,7 +37,8 @@ class Airframe(ComponentSlave):
     time (``damage_*`` parameters). The six wind inputs (default 0: still air) are held over
     each step. The trim is relative
     to the air: the initial inertial velocity includes the wind the inputs hold when the
-    instance initializes (a wind input set in initialization mode re-initializes it).
+    instance initializes (a wind input set in initialization mode re-initializes it); with
+    ``crab0`` the heading is turned into that wind so that the ground track is psi0.
     """
 
     description = "Cessna Citation 500 nonlinear 6-DOF airframe, ISA atmosphere, RK4"
@@ -50,6 +51,9 @@ class Airframe(ComponentSlave):
         self.real("h0", ac.trim_altitude, "parameter", "m", "initial altitude")
         self.real("V0", ac.trim_airspeed, "parameter", "m/s", "initial true airspeed")
         self.real("psi0", ac.trim_heading, "parameter", "rad", "initial heading")
+        self.boolean("crab0", False, "parameter",
+                     "psi0 is the initial ground track: the heading is turned into the wind the inputs hold "
+                     "at initialization so that the aircraft starts drifting neither way (false: heading psi0)")
         self.real("mass", ac.mass, "parameter", "kg", "aircraft mass")
         self.integer("substeps", 1, "parameter", "RK4 substeps per communication step")
         self.boolean("trim", True, "parameter",
@@ -122,9 +126,13 @@ class Airframe(ComponentSlave):
         else:
             self.de_trim = self.thrust_trim = 0.0
             alpha = self.alpha0
+        self._initial_wind = wind = _wind_of(self.__dict__)
+        try:
+            psi = crab_heading(self.psi0, self.V0, wind[0], wind[1]) if self.crab0 else self.psi0
+        except TrimError as exc:
+            raise ParameterError(f"crab0: {exc}") from None
         x_air = [self.V0 * math.cos(alpha), 0.0, self.V0 * math.sin(alpha), 0.0, 0.0, 0.0,
-                 0.0, alpha, self.psi0, 0.0, 0.0, -self.h0]
-        self._initial_wind = _wind_of(self.__dict__)
+                 0.0, alpha, psi, 0.0, 0.0, -self.h0]
         self._x = self._model.with_wind(x_air, self._initial_wind)
         # Inputs nothing has set hold the trim: other tools get trimmed, hands-off flight.
         for s in SURFACES_OF["de"]:

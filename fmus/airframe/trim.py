@@ -75,6 +75,19 @@ def trim(model: AirframeModel, altitude: float, airspeed: float) -> Trim:
     return Trim(altitude, airspeed, alpha, de, thrust)
 
 
+def crab_heading(track: float, airspeed: float, wind_n: float, wind_e: float) -> float:
+    """[rad] The heading whose level air velocity (``airspeed`` [m/s], no sideslip) plus the
+    horizontal wind (``wind_n``, ``wind_e`` [m/s]: the air over the ground) points along
+    ``track`` [rad]: track - asin(w_cross / airspeed), w_cross the wind's component to the
+    right of the track (the aircraft crabbed into the wind, drifting neither way).
+
+    Raises TrimError when the cross wind is not below the airspeed."""
+    cross = -wind_n * math.sin(track) + wind_e * math.cos(track)
+    if not abs(cross) < airspeed:
+        raise TrimError(f"cross wind {cross:g} m/s is not below the airspeed {airspeed:g} m/s: no crab angle")
+    return track - math.asin(cross / airspeed)
+
+
 @functools.lru_cache(maxsize=1)
 def default_trim() -> Trim:
     """The level trim of the data file's aircraft at its default altitude and airspeed
