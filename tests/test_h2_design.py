@@ -139,3 +139,22 @@ def test_rerunning_the_design_reproduces_the_vertices(rerun, shipped):
 
 def test_rerunning_the_design_reproduces_the_three_laws(rerun, shipped):
     _assert_reproduces(rerun, shipped, ("reliable", "standard", "common"))
+
+
+def test_the_reliable_law_is_stable_only_near_its_design_airspeed(shipped):
+    """The cause of the reliable law's departure in the microburst (docs/controllers.md, "The
+    microburst"): held on the path in the updraft at the thrust floor the airspeed rises to
+    77 m/s, and the normal aircraft linearized there is not stabilized by K_reliable (the
+    sampled, delayed loop as the master flies it: measured -0.050 1/s at 65 m/s, +0.004 at 70,
+    +0.585 at 75, a lateral mode in v, P_E, int e_lat, r, psi at 1.8 rad/s), while the standard
+    law holds to 75 m/s (-0.071) and lands there."""
+    reliable, standard = (np.array(shipped["laws"][n]["K"]) for n in ("reliable", "standard"))
+    s = h2.H2Settings()
+
+    def growth(V: float, K: np.ndarray) -> float:
+        plant = h2.augmented_vertices(s, h2.linear_vertices(s, V, (None,)))[0][0]
+        return lmi.delayed_growth_rate(plant, K, citation().bandwidth, 0.01, 2)
+
+    assert growth(65.0, reliable) < -0.04
+    assert growth(75.0, reliable) > 0.4
+    assert growth(75.0, standard) < -0.05

@@ -98,3 +98,69 @@ def test_on_a_runway_heading_east_it_lands_as_on_one_heading_north(fmu_dir, root
     north = north.summary["touchdown"]
     assert _in_box(east) and abs(east["d_lat"]) < 0.1
     assert east["x_runway"] == pytest.approx(north["x_runway"], abs=1.0)
+
+
+def test_crab_heading_points_the_ground_track_along_the_track():
+    """trim.crab_heading: air velocity at the heading plus the wind is along the track, for a
+    wind from either side and a track not north; no crab in still air (the same float)."""
+    import math
+
+    from ftfc_fmus.airframe.trim import TrimError, crab_heading
+
+    for track, wind_n, wind_e in ((0.0, 0.0, 4.4), (0.0, 1.0, -3.0), (1.2, -2.0, 5.0)):
+        psi = crab_heading(track, 65.0, wind_n, wind_e)
+        north, east = 65.0 * math.cos(psi) + wind_n, 65.0 * math.sin(psi) + wind_e
+        assert math.atan2(east, north) == pytest.approx(track, abs=1e-12)
+    assert crab_heading(0.3, 65.0, 0.0, 0.0) == 0.3
+    with pytest.raises(TrimError, match="cross wind"):
+        crab_heading(0.0, 65.0, 0.0, 70.0)
+
+
+def test_reliable_h2_holds_the_centreline_in_the_lateral_turbulence(fmu_dir, root):
+    """scenarios/landing/lateral-turbulence.toml (light lateral Dryden, seed 1), the whole
+    approach: [Liao2005]'s |d_lat| <= 5 m on the glide path (measured 0.42 m), touchdown in the
+    box. The flight starts crabbed into the turbulence's initial gust (airframe.crab0 of the
+    landing scenarios): ground track along the runway at t = 0, the heading turned by
+    -asin(wind_e / V0). Started un-crabbed it drifted across the centreline at the gust's
+    4.4 m/s and |d_lat| peaked at 6.9 m at 2.4 s (0.35 m after 20 s)."""
+    import math
+
+    from ftfc.run import run_scenario
+
+    sc = load_scenario(root / "scenarios" / "landing" / "lateral-turbulence.toml")
+    run = run_scenario(sc, controller="H2", fmu_dir=fmu_dir, build=False, plots=False,
+                       record=RECORD + ["airframe.psi", "airframe.chi", "wind.wind_e"])
+    r = run.results
+    assert abs(r["wind.wind_e"][0]) > 2.0       # a gust at the start: the case the crab is for
+    assert r["airframe.chi"][0] == pytest.approx(0.0, abs=1e-12)
+    assert r["airframe.psi"][0] == pytest.approx(-math.asin(r["wind.wind_e"][0] / 65.0), abs=1e-12)
+    glide = (r["runway.x_runway"] < GlidePath.of(RunwaySettings(**sc.runway)).x_flare) & (r.time > 0.0)
+    assert abs(r["runway.d_lat"][glide]).max() <= 5.0
+    assert _in_box(run.summary["touchdown"]), run.summary["touchdown"]
+
+
+def test_reliable_h2_goes_around_in_the_microburst_where_the_papers_law_departs(fmu_dir, root):
+    """scenarios/landing/microburst.toml ([Liao2005] eq. 16). The paper's law (go_around off)
+    holds the path into the updraft at the thrust floor, the airspeed rises past the 70 m/s its
+    closed loop is stable to, and it rolls over: first contact a wingtip, 1.4 km before the
+    threshold. With the go-around (on by default: the updraft's sudden alpha reaches alpha_max
+    at 510 ft) it climbs away wings level to go_around_height and flies level at V_glide: no
+    touchdown by the end of the flight (200 s), 300 m above the runway, alpha back near trim."""
+    from ftfc.run import run_scenario
+    from ftfc_fmus.common.aircraft import citation
+    from ftfc_fmus.controller.h2 import GO_AROUND, H2Config
+
+    sc = load_scenario(root / "scenarios" / "landing" / "microburst.toml")
+    signals = RECORD + ["airframe.phi", "airframe.alpha", "airframe.V", "controller.mode"]
+    paper = run_scenario(sc, controller="H2", fmu_dir=fmu_dir, build=False, plots=False, record=signals,
+                         parameters={"controller.go_around": False}).summary["touchdown"]
+    assert paper is not None and paper["contact"] != "main_gear" and paper["x_runway"] < 0.0
+    run = run_scenario(sc, controller="H2", fmu_dir=fmu_dir, build=False, plots=False, record=signals)
+    r = run.results
+    assert run.summary["touchdown"] is None
+    around = r["controller.mode"] == GO_AROUND
+    assert around.any() and around[around.idxmax():].all()      # once on, held
+    assert r["runway.h_runway"].iloc[-1] == pytest.approx(H2Config().go_around_height, abs=1.0)
+    assert abs(r["airframe.phi"]).max() < 1.0 * DEG
+    assert r["airframe.alpha"].iloc[-1] < citation().alpha_max - 0.1
+    assert abs(r["airframe.V"].iloc[-1] - 65.0) < 1.0

@@ -2,11 +2,13 @@
 
 Commands the five surfaces (``<surface>_cmd``: the actuators' ``surface_commands``) and the
 thrust (``thrust_cmd``, which then drives airframe.thrust instead of the pilot); reads the
-states, the body velocities, the heading, the applied thrust, the measured surfaces and the
-landing issue's runway signals. Gains: the bundled ``data/h2_gains.toml``.
+states (alpha for the go-around's check), the body velocities, the heading, the applied
+thrust, the measured surfaces and the landing issue's runway signals. Gains: the bundled ``data/h2_gains.toml``.
 """
 
 from __future__ import annotations
+
+import math
 
 from ..common.contract import H2_AIRFRAME_INPUTS, H2_RUNWAY_INPUTS, SURFACE_COMMANDS, SURFACE_MEASURED, THRUST_COMMAND
 from ..common.fmi import ComponentSlave, ParameterError
@@ -14,7 +16,8 @@ from ..common.parameters import config_from, parameters_of
 from ..common.surfaces import SPLIT_SURFACES, SURFACE_WORDS
 from .h2 import MODES, H2Config, H2Law
 
-INPUTS = ("p", "q", "r", "V", "beta", "phi", "theta") + H2_AIRFRAME_INPUTS + SURFACE_MEASURED + H2_RUNWAY_INPUTS
+INPUTS = (("p", "q", "r", "V", "alpha", "beta", "phi", "theta") + H2_AIRFRAME_INPUTS + SURFACE_MEASURED
+          + H2_RUNWAY_INPUTS)
 """The contract inputs the law reads."""
 
 
@@ -32,6 +35,7 @@ class ControllerH2(ComponentSlave):
         self._law = H2Law()
         g = self._law.gains
         start = {"u": g.state[0], "v": g.state[1], "w": g.state[2], "theta": g.state[7], "V": g.airspeed,
+                 "alpha": math.atan2(g.state[2], g.state[0]),
                  "thrust_applied": g.thrust, "thrust_trim": g.thrust,
                  **{f"{n}_m": v for n, v in zip(SPLIT_SURFACES, g.surfaces)}}
         for name in INPUTS:      # starts: the design's trim

@@ -20,6 +20,14 @@ once hdot_ref < 0 (it stays on), flare below ``h_flare``
 above the runway (the references h_ref, hdot_ref of the runway signals give the path; the mode
 selects the airspeed reference and is an output).
 
+Go-around (ours, not [Liao2005]; ``go_around``, on by default): when the approach is no longer
+stabilized, the airspeed more than ``go_around_dV`` above V_r with the thrust at its floor (a
+shear the airspeed hold cannot absorb: holding the path would carry the law beyond the
+airspeeds at which its closed loop is stable) or alpha at the data file's alpha_max, the law
+leaves the runway's path for its own reference: from the height it has, up at
+``go_around_climb`` to ``go_around_height`` above the runway, at V_glide (mode 3, held to the
+end). Until it triggers the law is the paper's, bit for bit.
+
 Engagement (the first step): the three integrators of x_a are set by least squares so that
 K x_a matches the surfaces' measured deviation from trim, the filtered rate starts at the
 measured error rate, the airspeed integrator so that the thrust equals the applied thrust; what
@@ -44,8 +52,9 @@ from ..common.surfaces import SPLIT_SURFACES, surface_limits
 
 GAINS_FILE = Path(__file__).resolve().parent.parent / "data" / "h2_gains.toml"
 """The design's data file (``ftfc design h2`` writes it; the FMU bundles it)."""
-MODES = ("level", "glide", "flare")
-"""The landing's modes, by their number in the ``mode`` output (0, 1, 2)."""
+MODES = ("level", "glide", "flare", "go_around")
+"""The landing's modes, by their number in the ``mode`` output (0, 1, 2, 3)."""
+GO_AROUND = MODES.index("go_around")
 INTEGRATOR_COLUMNS = (0, 2, 4)
 """The columns of K of the integrators int e_beta, int e_lat, int e_h (engagement match)."""
 
@@ -99,12 +108,19 @@ class H2Config:
     tau_engage: float = param(2.0, "s", "time constant with which the engagement residual fades out")
     tau_path: float = param(3.0, "s", "time constant of the low pass on the path angle that shifts the pitch "
                                       "reference (trim pitch + path angle)")
+    go_around: bool = param(True, None, "go around when the approach is not stabilized (ours, not [Liao2005]): the "
+                                        "airspeed go_around_dV above V_r with the thrust at its floor, or alpha at "
+                                        "alpha_max (false: the paper's law throughout)")
+    go_around_dV: float = param(5.0, "m/s", "airspeed excess over V_r (with the thrust at its floor) that starts "
+                                            "the go-around")
+    go_around_climb: float = param(6.0, "m/s", "climb rate of the go-around's height reference")
+    go_around_height: float = param(300.0, "m", "height above the runway at which the go-around levels off")
 
     def check(self) -> None:
         """Raise ValueError naming the first invalid field."""
         if self.law not in (0, 1, 2):
             raise ValueError(f"law = {self.law!r}: must be 0, 1 or 2")
-        for name in ("h_flare", "tau_engage", "tau_path"):
+        for name in ("h_flare", "tau_engage", "tau_path", "go_around_dV", "go_around_climb", "go_around_height"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise ValueError(f"{name} = {value!r}: must be finite and >= 0")
@@ -159,6 +175,8 @@ class H2Law:
         self.runway_heading = 0.0
         """[rad] the runway's heading: psi - heading_runway at engagement (the runway's own
         signal; psi of x_p is taken relative to it)."""
+        self.go_around_start: tuple[float, float] | None = None
+        """(time [s], height above the runway [m]) at which the go-around began; None before."""
 
     def plant_deviation(self, s) -> np.ndarray:
         """x_p - x_p,trim from the inputs ``s`` (runway-relative psi and P_E = d_lat; theta
@@ -169,6 +187,8 @@ class H2Law:
         return np.array([s.u - x0[0], s.w - x0[2], s.q, dtheta, s.v - x0[1], s.p, s.r, s.phi, dpsi, s.d_lat])
 
     def _mode(self, s) -> int:
+        if self.go_around_start is not None:
+            return GO_AROUND
         if s.h_runway < self.config.h_flare:
             return 2
         return 1 if (self.mode >= 1 or s.hdot_ref < 0.0) else 0
@@ -188,10 +208,29 @@ class H2Law:
         self.x_a[cols] = ints
         self.u_fade = measured - K @ self.x_a
         g, m = self.gains, self.aircraft.mass
-        held = s.thrust_applied - self._thrust_without_integral(s)
+        held = s.thrust_applied - self._thrust_without_integral(s, s.hdot_ref)
         self.i_V = held / (m * g.k_iV) if g.k_iV > 0.0 else 0.0
         self.mode = self._mode(s)
         self.started = True
+
+    def unstabilized(self, s) -> bool:
+        """Whether the approach is no longer stabilized (module docstring): the airspeed more
+        than ``go_around_dV`` above V_r with the last thrust command at its floor, or alpha at
+        alpha_max."""
+        V_r = self.V_flare if self.mode == 2 else self.V_glide
+        return ((self.thrust <= self.thrust_floor and s.V > V_r + self.config.go_around_dV)
+                or s.alpha >= self.aircraft.alpha_max)
+
+    def references(self, s, t: float) -> tuple[float, float]:
+        """(h_ref [m], hdot_ref [m/s]) the law tracks: the runway's path, or after a go-around
+        began the climb from its height at ``go_around_climb`` to ``go_around_height``."""
+        if self.go_around_start is None:
+            return s.h_ref, s.hdot_ref
+        t0, h0 = self.go_around_start
+        c = self.config
+        top = max(h0, c.go_around_height)
+        h_ref = h0 + c.go_around_climb * (t - t0)
+        return (h_ref, c.go_around_climb) if h_ref < top else (top, 0.0)
 
     def step(self, s, t: float, h: float) -> tuple[np.ndarray, float]:
         """The five surface commands [rad] and the thrust command [N] for the step h [s]."""
@@ -199,11 +238,14 @@ class H2Law:
             self.gamma_f = path_angle(s.hdot_ref, s.V)
             self.runway_heading = math.remainder(s.psi - s.heading_runway, math.tau)
             self.engage(s, self.plant_deviation(s))
+        elif self.go_around_start is None and self.config.go_around and self.unstabilized(s):
+            self.go_around_start = (t, s.h_runway)
+        h_ref, hdot_ref = self.references(s, t)
         x_p = self.plant_deviation(s)
         g = self.gains
         self.mode = self._mode(s)
         hdot = vertical_speed(s.u, s.v, s.w, s.phi, s.theta)
-        e_h = s.h_ref - s.h_runway
+        e_h = h_ref - s.h_runway
         x = self.x_a
         x[5:] = x_p
         x[3] = e_h
@@ -211,27 +253,28 @@ class H2Law:
         self.surfaces = np.minimum(np.maximum(u, self.lo), self.hi)
         # integrate after the command (the command uses the states at t): eq. 22, int e
         x[0] += -s.beta * h
-        x[1] += h * g.mu * ((s.hdot_ref - hdot) - x[1])
+        x[1] += h * g.mu * ((hdot_ref - hdot) - x[1])
         x[2] += -s.d_lat * h
         x[4] += e_h * h
         tau = self.config.tau_path
-        self.gamma_f += (path_angle(s.hdot_ref, s.V) - self.gamma_f) * (1.0 - math.exp(-h / tau) if tau > 0.0 else 1.0)
+        self.gamma_f += (path_angle(hdot_ref, s.V) - self.gamma_f) * (1.0 - math.exp(-h / tau) if tau > 0.0 else 1.0)
         self.u_fade *= math.exp(-h / self.config.tau_engage) if self.config.tau_engage > 0.0 else 0.0
-        self.thrust = self._thrust(s, h)
+        self.thrust = self._thrust(s, h, hdot_ref)
         return self.surfaces, self.thrust
 
-    def _thrust_without_integral(self, s) -> float:
+    def _thrust_without_integral(self, s, hdot_ref: float) -> float:
         """[N] eq. 49 without its integral: the trim thrust, the weight's component along the
-        reference path (m g sin gamma_r) and the proportional feedback on u and w."""
+        reference path (m g sin gamma_r, gamma_r of ``hdot_ref`` [m/s]) and the proportional
+        feedback on u and w."""
         g, x0, m = self.gains, self.gains.state, self.aircraft.mass
-        return (g.thrust + m * G0 * math.sin(path_angle(s.hdot_ref, s.V))
+        return (g.thrust + m * G0 * math.sin(path_angle(hdot_ref, s.V))
                 - m * (g.k_u * (s.u - x0[0]) + g.k_w * (s.w - x0[2])))
 
-    def _thrust(self, s, h: float) -> float:
+    def _thrust(self, s, h: float, hdot_ref: float) -> float:
         """[N] eq. 49's airspeed hold, at least ``thrust_floor`` (the speed brakes), its integral
         held while the floor limits it and the airspeed is above V_r."""
         V_r = self.V_flare if self.mode == 2 else self.V_glide
-        want = self._thrust_without_integral(s) + self.aircraft.mass * self.gains.k_iV * self.i_V
+        want = self._thrust_without_integral(s, hdot_ref) + self.aircraft.mass * self.gains.k_iV * self.i_V
         error = V_r - s.V
         if not (want <= self.thrust_floor and error < 0.0):
             self.i_V += error * h
