@@ -31,6 +31,7 @@ class Inputs:
     theta: float = 0.0
     psi: float = 0.0
     V: float = 0.0
+    alpha: float = 0.0
     beta: float = 0.0
     thrust_applied: float = 0.0
     x_runway: float = 0.0
@@ -57,7 +58,7 @@ def fly_approach(law, model, x0, surfaces0, thrust0, duration: float, threshold:
         t = k * h
         out = model.outputs(x, *axis_deflections(*servo), thrust, asym=asymmetry(*servo[:4]))
         (s.u, s.v, s.w, s.p, s.q, s.r, s.phi, s.theta, s.psi) = x[:9]
-        s.V, s.beta, s.thrust_applied = out["V"], out["beta"], thrust
+        s.V, s.alpha, s.beta, s.thrust_applied = out["V"], out["alpha"], out["beta"], thrust
         for name, value in zip(SPLIT_SURFACES, servo):
             setattr(s, f"{name}_m", float(value))
         s.x_runway, s.d_lat, s.h_runway = x[9] - threshold, x[10], -x[11]

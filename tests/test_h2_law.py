@@ -135,8 +135,9 @@ def test_thrust_stops_at_the_speed_brakes_and_its_integral_does_not_wind_up():
     """10 m/s too fast on the 6 deg path for 10 s: the command stays at -speed_brake_drag (the
     data file's [approach]) and the airspeed integral is held there, so 1 m/s too slow the
     thrust leaves the floor within 2 s (an integral wound up over the 10 s would hold it there
-    for about 90 s)."""
-    law = H2Law()
+    for about 90 s). The paper's law (go_around off): with it on, this overspeed at the floor
+    starts a go-around (next test)."""
+    law = H2Law(H2Config(go_around=False))
     s = _on_the_glide_path(law, -math.radians(6.0))
     s.thrust_applied = law.gains.thrust
     gamma = -math.radians(6.0)
@@ -151,3 +152,43 @@ def test_thrust_stops_at_the_speed_brakes_and_its_integral_does_not_wind_up():
     s.V = law.gains.airspeed - 1.0
     s.hdot_ref = s.V * math.sin(gamma)
     assert max(law.step(s, 10.0 + 0.01 * k, 0.01)[1] for k in range(200)) > floor
+
+
+def _overspeed_on_the_glide_path(law: H2Law, excess: float) -> Inputs:
+    """``excess`` [m/s] too fast on the 6 deg path at 200 m: eq. 49 goes to its floor."""
+    s = _on_the_glide_path(law, -math.radians(6.0))
+    s.thrust_applied = law.gains.thrust
+    s.h_runway = s.h_ref = 200.0
+    s.V = law.gains.airspeed + excess
+    s.hdot_ref = s.V * math.sin(-math.radians(6.0))
+    return s
+
+
+def test_overspeed_at_the_thrust_floor_starts_the_go_around_and_its_climb():
+    """10 m/s too fast with the thrust at its floor: the go-around starts at the step after the
+    floor is reached and holds (mode 3); its reference climbs from the height it began at, at
+    go_around_climb, and levels at go_around_height. 4 m/s too fast (below go_around_dV) it
+    stays on the path; alpha at alpha_max starts it at once."""
+    cfg = H2Config()
+    law = H2Law()
+    s = _overspeed_on_the_glide_path(law, 10.0)
+    floor = -law.aircraft.approach["speed_brake_drag"]
+    modes, thrusts = [], []
+    for k in range(1000):
+        thrusts.append(law.step(s, 0.01 * k, 0.01)[1])
+        modes.append(law.mode)
+    first = modes.index(MODES.index("go_around"))
+    assert all(m == MODES.index("go_around") for m in modes[first:])
+    assert thrusts[first - 1] == floor and thrusts[first - 2] > floor
+    t0, h0 = law.go_around_start
+    assert h0 == 200.0 and t0 == pytest.approx(0.01 * first)
+    assert law.references(s, t0 + 10.0) == pytest.approx((200.0 + 10.0 * cfg.go_around_climb, cfg.go_around_climb))
+    assert law.references(s, t0 + 60.0) == (cfg.go_around_height, 0.0)
+    slower = H2Law()
+    s = _overspeed_on_the_glide_path(slower, cfg.go_around_dV - 1.0)
+    for k in range(1000):
+        slower.step(s, 0.01 * k, 0.01)
+    assert slower.go_around_start is None and slower.mode == MODES.index("glide")
+    s.alpha = slower.aircraft.alpha_max
+    slower.step(s, 10.0, 0.01)
+    assert slower.mode == MODES.index("go_around")
