@@ -159,8 +159,8 @@ def test_reliable_h2_goes_around_in_the_microburst_where_the_papers_law_departs(
     r = run.results
     assert run.summary["touchdown"] is None
     around = r["controller.mode"] == GO_AROUND
-    assert around.any() and around[around.idxmax():].all()      # once on, held
-    assert r["runway.h_runway"].iloc[-1] == pytest.approx(H2Config().go_around_height, abs=1.0)
+    assert around.any() and around[around.argmax():].all()      # once on, held
+    assert r["runway.h_runway"][-1] == pytest.approx(H2Config().go_around_height, abs=1.0)
     assert abs(r["airframe.phi"]).max() < 1.0 * DEG
-    assert r["airframe.alpha"].iloc[-1] < citation().alpha_max - 0.1
-    assert abs(r["airframe.V"].iloc[-1] - 65.0) < 1.0
+    assert r["airframe.alpha"][-1] < citation().alpha_max - 0.1
+    assert abs(r["airframe.V"][-1] - 65.0) < 1.0
