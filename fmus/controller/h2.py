@@ -21,12 +21,12 @@ above the runway (the references h_ref, hdot_ref of the runway signals give the 
 selects the airspeed reference and is an output).
 
 Go-around (ours, not [Liao2005]; ``go_around``, on by default): when the approach is no longer
-stabilized, the airspeed more than ``go_around_dV`` above V_r with the thrust at its floor (a
-shear the airspeed hold cannot absorb: holding the path would carry the law beyond the
-airspeeds at which its closed loop is stable) or alpha at the data file's alpha_max, the law
-leaves the runway's path for its own reference: from the height it has, up at
-``go_around_climb`` to ``go_around_height`` above the runway, at V_glide (mode 3, held to the
-end). Until it triggers the law is the paper's, bit for bit.
+stabilized (before the flare the airspeed more than ``go_around_dV`` above V_glide with the
+thrust at its floor: a shear the airspeed hold cannot absorb, and holding the path would carry
+the law beyond the airspeeds at which its closed loop is stable; or alpha at the data file's
+alpha_max), the law leaves the runway's path for its own reference: from the height it has,
+up at ``go_around_climb`` to ``go_around_height`` above the runway, at V_glide (mode 3, held
+to the end). Until it triggers the law is the paper's, bit for bit.
 
 Engagement (the first step): the three integrators of x_a are set by least squares so that
 K x_a matches the surfaces' measured deviation from trim, the filtered rate starts at the
@@ -108,11 +108,11 @@ class H2Config:
     tau_engage: float = param(2.0, "s", "time constant with which the engagement residual fades out")
     tau_path: float = param(3.0, "s", "time constant of the low pass on the path angle that shifts the pitch "
                                       "reference (trim pitch + path angle)")
-    go_around: bool = param(True, None, "go around when the approach is not stabilized (ours, not [Liao2005]): the "
-                                        "airspeed go_around_dV above V_r with the thrust at its floor, or alpha at "
-                                        "alpha_max (false: the paper's law throughout)")
-    go_around_dV: float = param(5.0, "m/s", "airspeed excess over V_r (with the thrust at its floor) that starts "
-                                            "the go-around")
+    go_around: bool = param(True, None, "go around when the approach is not stabilized (ours, not [Liao2005]): "
+                                        "before the flare the airspeed go_around_dV above V_glide with the thrust at "
+                                        "its floor, or alpha at alpha_max (false: the paper's law throughout)")
+    go_around_dV: float = param(5.0, "m/s", "airspeed excess over V_glide (with the thrust at its floor, before the "
+                                            "flare) that starts the go-around")
     go_around_climb: float = param(6.0, "m/s", "climb rate of the go-around's height reference")
     go_around_height: float = param(300.0, "m", "height above the runway at which the go-around levels off")
 
@@ -214,12 +214,13 @@ class H2Law:
         self.started = True
 
     def unstabilized(self, s) -> bool:
-        """Whether the approach is no longer stabilized (module docstring): the airspeed more
-        than ``go_around_dV`` above V_r with the last thrust command at its floor, or alpha at
-        alpha_max."""
-        V_r = self.V_flare if self.mode == 2 else self.V_glide
-        return ((self.thrust <= self.thrust_floor and s.V > V_r + self.config.go_around_dV)
-                or s.alpha >= self.aircraft.alpha_max)
+        """Whether the approach is no longer stabilized (module docstring): before the flare,
+        the airspeed more than ``go_around_dV`` above V_glide with the last thrust command at its
+        floor; in any mode, alpha at alpha_max. (In the flare the airspeed reference drops to
+        V_flare, so its excess says nothing of a shear.)"""
+        overspeed = (self.mode != 2 and self.thrust <= self.thrust_floor
+                     and s.V > self.V_glide + self.config.go_around_dV)
+        return overspeed or s.alpha >= self.aircraft.alpha_max
 
     def references(self, s, t: float) -> tuple[float, float]:
         """(h_ref [m], hdot_ref [m/s]) the law tracks: the runway's path, or after a go-around
