@@ -8,12 +8,13 @@
   t_k over m*h when k is a multiple of m, and its outputs reach the others at t_k + m*h.
 - Initialization: parameters applied, every FMU in initialization mode, outputs propagated
   through the connections and the init bindings until consistent, then all exit.
-- Stepping: a plan of stages is built once; a stage pushes the inputs of its FMUs (one
-  batched fmi2Set* per FMU and type), steps them, pulls their outputs (one fmi2Get* per FMU
-  and type, straight into the signal store). Jacobi is ONE stage holding every FMU; Gauss-
-  Seidel is one stage per FMU, in order. That grouping is the whole difference between the
-  two couplings; the loop that runs a plan is written once. Multirate gives one plan per
-  phase of the step multiples; recording steps pull the recorded outputs too.
+- Stepping: a plan of stages is built once; a stage gathers the inputs of its FMUs (one
+  numpy take per store), pushes them (one batched fmi2Set* per FMU and type), steps them,
+  pulls their outputs (one fmi2Get* per FMU and type, straight into the signal store).
+  Jacobi is ONE stage holding every FMU; Gauss-Seidel is one stage per FMU, in order. That
+  grouping is the whole difference between the two couplings; the loop that runs a plan is
+  written once. Multirate gives one plan per phase of the step multiples; recording steps
+  pull the recorded outputs too.
 - Events (pilot segment changes, failure activation) fall on communication points: time is
   t0 + k*h, never accumulated.
 - NaN/Inf in any signal stops the run with a message naming instance, variable and time; the
@@ -29,12 +30,15 @@ from __future__ import annotations
 
 import math
 import time as _time
+import warnings
 from collections.abc import Callable
-from ctypes import c_double, c_size_t
+from ctypes import c_double, c_size_t, sizeof
 from typing import Any, NamedTuple
 
+import numpy as np
+
 from .errors import FtfcError
-from .fmu_unit import FmuUnit, apply_parameters, failure_message, load_units
+from .fmu_unit import C_TYPES, FmuUnit, InPort, apply_parameters, failure_message, load_units
 from .recorder import Recorder, Results, Stream, record_list
 from .signals import PILOT, SignalStore, check_connection
 from .ssp import System
@@ -67,18 +71,25 @@ def derived_order(units: list[str], edges: list[tuple[str, str]], start: list[st
     return seen + [n for n in units if n not in seen]
 
 
-class Push(NamedTuple):
-    """One batched input of a unit: gather its inputs from the store into ``buf`` and set them
-    (``set_fn(c, vr, n, buf)``, fmi2Set<kind>)."""
+class Gather(NamedTuple):
+    """The inputs of a stage that one store holds (the Real ones in ``values``, the Integer
+    and Boolean ones in ``ivalues``), gathered with one ``take`` into one buffer; every
+    push's ctypes array is a window on it."""
 
-    gather: Callable               # the store's take(idx, out=view): numpy.take of the inputs
-    idx: Any                       # store indices of the inputs (numpy array)
-    view: Any                      # numpy view of ``buf``
+    take: Callable                 # the store's take(idx, out=view): numpy.take of the inputs
+    idx: Any                       # store indices of the gathered inputs (numpy array)
+    view: Any                      # numpy view of the buffer the pushes' windows share
+
+
+class Push(NamedTuple):
+    """One batched input of a unit: its gathered values set with ``set_fn(c, vr, n, buf)``
+    (fmi2Set<kind>)."""
+
     set_fn: Callable               # fmi2Set<kind> of the unit's library
     c: Any                         # the instance (fmi2Component)
     vr: Any                        # value references (ctypes array)
     n: c_size_t                    # number of values
-    buf: Any                       # ctypes array of the values
+    buf: Any                       # ctypes array of the values: a window on a Gather's buffer
     unit: FmuUnit                  # named in a failure message
 
 
@@ -104,9 +115,10 @@ class Pull(NamedTuple):
 
 
 class Stage(NamedTuple):
-    """The prepared FMI calls of the units of one stage: every push, then every step, then
-    every pull."""
+    """The prepared FMI calls of the units of one stage: every gather, every push, then every
+    step, then every pull."""
 
+    gathers: list[Gather]
     pushes: list[Push]
     steps: list[Step]
     pulls: list[Pull]
@@ -120,21 +132,41 @@ class PhasePlan(NamedTuple):
     recording: list[Stage]
 
 
-def _stage(units: list[FmuUnit], h: float, starting: set[str], ending: set[str], recording: bool) -> Stage:
-    """The prepared FMI calls of ``units`` that start a step (push, step) or end one (pull)
-    at this phase."""
-    pushes, steps, pulls = [], [], []
+def _inputs(units: list[FmuUnit]) -> tuple[list[Gather], list[Push]]:
+    """The input ports of ``units`` as one gather per store and one push per port (its
+    values a window on the gathered buffer): one ``take`` per store and step instead of one
+    per port. Each unit still gets its own fmi2Set calls, in its ports' order."""
+    by_store: dict[int, list[tuple[FmuUnit, InPort]]] = {}
     for u in units:
-        if u.name in starting:
-            pushes += [Push(p.store.take, p.index, p.view, u.set[p.kind], u.c, p.vr, c_size_t(p.n), p.buf, u)
-                       for p in u.inputs]
-            steps.append(Step(u.do_step, u.c, c_double(h * u.multiple), u))
+        for p in u.inputs:
+            by_store.setdefault(id(p.store), []).append((u, p))
+    gathers, pushes = [], []
+    for ports in by_store.values():
+        ctype = C_TYPES[ports[0][1].kind]     # Integer and Boolean ports are both fmi2Integer/int
+        buf = (ctype * sum(p.n for _, p in ports))()
+        offset = 0
+        for u, p in ports:
+            window = (ctype * p.n).from_buffer(buf, offset * sizeof(ctype))
+            pushes.append(Push(u.set[p.kind], u.c, p.vr, c_size_t(p.n), window, u))
+            offset += p.n
+        index = np.concatenate([p.index for _, p in ports])
+        gathers.append(Gather(ports[0][1].store.take, index, np.ctypeslib.as_array(buf)))
+    return gathers, pushes
+
+
+def _stage(units: list[FmuUnit], h: float, starting: set[str], ending: set[str], recording: bool) -> Stage:
+    """The prepared FMI calls of ``units`` that start a step (gather, push, step) or end one
+    (pull) at this phase."""
+    gathers, pushes = _inputs([u for u in units if u.name in starting])
+    steps = [Step(u.do_step, u.c, c_double(h * u.multiple), u) for u in units if u.name in starting]
+    pulls = []
+    for u in units:
         if u.name in ending:
             for p in u.outputs:
                 n = p.n_recorded if recording or u.multiple > 1 else p.n_connected
                 if n:
                     pulls.append(Pull(u.get[p.kind], u.c, p.vr, c_size_t(n), p.buf, u))
-    return Stage(pushes, steps, pulls)
+    return Stage(gathers, pushes, steps, pulls)
 
 
 def build_plans(units: list[FmuUnit], coupling: str, h: float) -> list[PhasePlan]:
@@ -156,8 +188,8 @@ def unnamed_plans(plans: list[PhasePlan]) -> list[tuple[list[tuple], list[tuple]
     """The plans with every named tuple made a plain tuple, for the stepping loop: CPython
     unpacks an exact tuple in one instruction but a tuple subclass through its iterator (a
     loop unpacking the plan's named tuples measured twice as slow as one unpacking tuples)."""
-    def plain(stage: Stage) -> tuple[list[tuple], list[tuple], list[tuple]]:
-        return [tuple(p) for p in stage.pushes], [tuple(s) for s in stage.steps], [tuple(p) for p in stage.pulls]
+    def plain(stage: Stage) -> tuple[list[tuple], ...]:
+        return tuple([tuple(call) for call in calls] for calls in stage)
 
     return [([plain(s) for s in plan.plain], [plain(s) for s in plan.recording]) for plan in plans]
 
@@ -238,7 +270,7 @@ class CoSimulation:
         self.values, self.ivalues = store.values, store.ivalues
         self.names, self.inames = store.names, store.inames
         self.index, self.iindex = store.index, store.iindex
-        self.pilot_index = store.pilot_index
+        self.pilot_slice = store.pilot_slice
         if self.pilot:
             self.pilot.bind(store.index_of)
 
@@ -270,7 +302,7 @@ class CoSimulation:
     # ------------------------------------------------------------------ initialization
     def _pilot(self, k: int, t: float) -> None:
         if self.pilot is not None:
-            self.values[self.pilot_index] = self.pilot(k, t, self.values)
+            self.values[self.pilot_slice] = self.pilot(k, t, self.values)
 
     def _apply_init_bindings(self) -> None:
         for (inst, par), (src, svar) in self.init_bindings.items():
@@ -344,7 +376,7 @@ class CoSimulation:
         write_row(t0)
         plans = unnamed_plans(self.plans())
         period = len(plans)
-        pilot, values = self._pilot, self.values
+        pilot, all_finite = self._pilot, finite_check(self.values)
         wall0 = _time.perf_counter()
         report_every = max(1, n_steps // 100)
         failed = None
@@ -354,9 +386,10 @@ class CoSimulation:
             ct = c_double(t)
             recording = (k + 1) % record_every == 0
             # plain tuples (unnamed_plans), unpacked: the fastest access CPython has
-            for pushes, steps, pulls in plans[k % period][recording]:
-                for gather, idx, view, set_fn, c, vr, n, buf, u in pushes:
-                    gather(idx, out=view)
+            for gathers, pushes, steps, pulls in plans[k % period][recording]:
+                for take, idx, view in gathers:
+                    take(idx, out=view)
+                for set_fn, c, vr, n, buf, u in pushes:
                     if set_fn(c, vr, n, buf) > 1:
                         failed = (u, "fmi2Set", t)
                 for do_step, c, ch, u in steps:
@@ -370,7 +403,7 @@ class CoSimulation:
                 self._stop(failure_message(f"instance {u.name}: {call}* failed at t = {at:.6g} s", u.log),
                            stop_time, wall0, recorder)
             pilot(k + 1, t_next)
-            if not math.isfinite(values.sum()):
+            if not all_finite():
                 self._stop(non_finite_message(self.store, t_next), stop_time, wall0, recorder)
             self.k = k + 1
             if recording:
@@ -418,6 +451,17 @@ def signal_metadata(sim: CoSimulation, names: list[str]) -> dict[str, tuple[str,
         if v is not None:
             meta[name] = (v.unit or "", v.description or "")
     return meta
+
+
+def finite_check(values: np.ndarray) -> Callable[[], bool]:
+    """A function telling whether every item of ``values`` is finite now: the dot product
+    with zeros is 0 when every item is finite and NaN when one is NaN or infinite (0 * inf is
+    NaN), so one BLAS call answers it (cheaper than a sum, which could also overflow). The
+    "invalid value" warning numpy gives for 0 * inf is ignored for this module's dot only
+    (the run stops with its own message)."""
+    warnings.filterwarnings("ignore", "invalid value encountered in dot", RuntimeWarning, __name__)
+    dot, zeros, isfinite = values.dot, np.zeros(len(values)), math.isfinite
+    return lambda: isfinite(dot(zeros))
 
 
 def non_finite_message(store: SignalStore, t: float) -> str:

@@ -95,6 +95,14 @@ def record_list(record) -> list[str] | None:
     return record
 
 
+def contiguous_run(store: np.ndarray, index: np.ndarray) -> np.ndarray | None:
+    """``store[index]`` as a view of ``store`` when ``index`` is one ascending run of
+    neighbours (``[5, 6, 7]``), else None."""
+    if len(index) == 0 or not (np.diff(index) == 1).all():
+        return None
+    return store[index[0]:index[-1] + 1]
+
+
 class Recorder:
     """Rows of the signals ``record`` (Real ones first, then Integer/Boolean) from ``store``,
     at most ``rows`` of them; ``meta``: (unit, description) by signal. With a ``stream`` and
@@ -138,9 +146,12 @@ class Recorder:
 
     def row_writer(self):
         """A function ``write(t)`` storing the current values as the next row (the fast path
-        the stepping loop calls: everything it needs is bound once)."""
+        the stepping loop calls: everything it needs is bound once). Columns that are one
+        contiguous run of the store (every Real signal, as a run recording all of them has)
+        are copied from a view of it, cheaper than a ``take``."""
         values, ivalues = self._store.values, self._store.ivalues
         real, discrete, data, times = self._real, self._discrete, self.data, self.times
+        real_run, discrete_run = contiguous_run(values, real), contiguous_run(ivalues, discrete)
         n_real = len(real)
         has_discrete = len(discrete) > 0
         take = values.take
@@ -151,9 +162,12 @@ class Recorder:
             if row == capacity:
                 self._flush()
                 row = 0
-            take(real, out=data[row, :n_real])
+            if real_run is not None:
+                data[row, :n_real] = real_run
+            else:
+                take(real, out=data[row, :n_real])
             if has_discrete:
-                data[row, n_real:] = ivalues[discrete]
+                data[row, n_real:] = ivalues[discrete] if discrete_run is None else discrete_run
             times[row] = t
             self.row = row + 1
 

@@ -87,12 +87,13 @@ class SignalStore:
         self.iindex: dict[str, int] = {}
         for unit, kind, outs in blocks:
             self._add_block(unit, kind, outs, rank)
+        self.pilot_slice = slice(len(self.names), len(self.names) + len(pilot_signals))
+        """Where the pilot's signals are in ``values``: one block, after every FMU's outputs."""
         for sig in pilot_signals:
             self.index[f"{PILOT}.{sig}"] = len(self.names)
             self.names.append(f"{PILOT}.{sig}")
         for unit in units.values():
             self._add_inputs(units, unit, connections)
-        self.pilot_index = np.array([self.index[f"{PILOT}.{s}"] for s in pilot_signals], dtype=np.intp)
 
     def _add_block(self, unit: FmuUnit, kind: str, outs: list, rank) -> None:
         names, index, store_c = ((self.names, self.index, self._values_c) if kind == "Real"

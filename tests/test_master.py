@@ -9,8 +9,9 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
-from ftfc.cosim import CoSimulation, SimulationError, build_plans, unnamed_plans
+from ftfc.cosim import CoSimulation, SimulationError, build_plans, finite_check, unnamed_plans
 from ftfc.errors import FtfcError
+from ftfc.fmu_unit import InPort
 from ftfc.pilot import Constant, Pilot, Table
 from ftfc.ssp import Component, System
 from tiny.build import BROKEN_CTOR, NAN, PASS, RAISES, WARN_FAIL, build, build_c_pass
@@ -262,11 +263,10 @@ def test_close_releases_each_pythonfmu_librarys_state(fmu_dir, monkeypatch):
     assert released == ["airframe", "actuators"]
 
 
-def _fake_unit(name: str, multiple: int):
-    """What ``build_plans`` reads of a unit: one Real input port and one Real output port
-    with one connected and two recorded values."""
-    port_in = SimpleNamespace(kind="Real", store=SimpleNamespace(take=f"take-{name}"), index="idx", view="view",
-                              vr="vr", n=1, buf="ibuf")
+def _fake_unit(name: str, multiple: int, store: np.ndarray, index: int):
+    """What ``build_plans`` reads of a unit: one Real input port (fed by ``store[index]``)
+    and one Real output port with one connected and two recorded values."""
+    port_in = InPort("Real", [7], store, [index])
     port_out = SimpleNamespace(kind="Real", vr="vr", n_connected=1, n_recorded=2, buf="obuf")
     return SimpleNamespace(name=name, multiple=multiple, inputs=[port_in], outputs=[port_out], c=f"c-{name}",
                            set={"Real": f"set-{name}"}, get={"Real": f"get-{name}"}, do_step=f"step-{name}")
@@ -275,11 +275,17 @@ def _fake_unit(name: str, multiple: int):
 def test_plans_name_their_fields_and_the_loop_gets_plain_tuples_of_the_same_calls():
     """Jacobi, a at every step and b every second: two phases; b pushes and steps in phase 0
     only and is pulled (all it records, being multirate) at the end of phase 1."""
-    plans = build_plans([_fake_unit("a", 1), _fake_unit("b", 2)], "jacobi", 0.01)
+    store = np.array([10.0, 20.0, 30.0])
+    plans = build_plans([_fake_unit("a", 1, store, 2), _fake_unit("b", 2, store, 0)], "jacobi", 0.01)
     assert len(plans) == 2 and len(plans[0].plain) == 1          # one stage holds every unit
     phase0, phase1 = plans[0].plain[0], plans[1].plain[0]
     assert [s.unit.name for s in phase0.steps] == ["a", "b"] and [s.unit.name for s in phase1.steps] == ["a"]
     assert phase0.steps[1].ch.value == pytest.approx(0.02) and phase0.pushes[1].set_fn == "set-b"
+    # one take gathers both units' inputs; each push sets its own window of that buffer
+    (gather,) = phase0.gathers
+    gather.take(gather.idx, out=gather.view)
+    assert list(gather.view) == [30.0, 10.0] and [list(p.buf) for p in phase0.pushes] == [[30.0], [10.0]]
+    assert len(phase1.gathers) == 1 and list(phase1.gathers[0].idx) == [2]   # b does not start in phase 1
     assert [p.unit.name for p in phase0.pulls] == ["a"] and [p.unit.name for p in phase1.pulls] == ["a", "b"]
     assert phase1.pulls[1].n.value == 2 and phase0.pulls[0].n.value == 1
     assert plans[0].recording[0].pulls[0].n.value == 2             # a recording step pulls the recorded too
@@ -289,3 +295,14 @@ def test_plans_name_their_fields_and_the_loop_gets_plain_tuples_of_the_same_call
             for named, unnamed in zip(named_stages, plain_stages):
                 for calls, plain_calls in zip(named, unnamed):
                     assert all(type(c) is tuple for c in plain_calls) and plain_calls == [tuple(c) for c in calls]
+
+
+def test_the_finite_check_sees_nan_and_inf_but_not_large_finite_values():
+    values = np.array([1e308, 1e308, -3.0])          # their sum overflows; every value is finite
+    check = finite_check(values)
+    assert check()
+    for bad in (np.nan, np.inf, -np.inf):
+        values[2] = bad
+        assert not check()
+    values[2] = 0.0
+    assert check()

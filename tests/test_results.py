@@ -128,6 +128,28 @@ def test_the_recorder_holds_one_block_when_streaming(monkeypatch):
     assert np.array_equal(np.concatenate([b for _, b in blocks[1:]])[:, 1], -np.arange(35.0))
 
 
+def test_the_recorder_copies_a_contiguous_run_and_scattered_columns_alike():
+    """Every Real and every discrete signal in store order (copied from a view of the store)
+    and a subset out of order (taken) give the store's current values in every row."""
+    class Store:
+        values, ivalues = np.zeros(3), np.zeros(2, dtype=np.int32)
+        index, iindex = {"a.x": 0, "a.y": 1, "a.z": 2}, {"a.n": 0, "a.b": 1}
+
+    everything = recorder.Recorder(Store(), ["a.x", "a.y", "a.z", "a.n", "a.b"], 4)
+    scattered = recorder.Recorder(Store(), ["a.z", "a.x", "a.b"], 4)
+    writers = [everything.row_writer(), scattered.row_writer()]
+    for k in range(4):
+        Store.values[:] = (k, 10 * k, 100 * k)
+        Store.ivalues[:] = (-k, k % 2)
+        for write in writers:
+            write(float(k))
+    k = np.arange(4.0)
+    assert np.array_equal(everything.data, np.column_stack([k, 10 * k, 100 * k, -k, k % 2]))
+    assert np.array_equal(scattered.data, np.column_stack([100 * k, k, k % 2]))
+    assert recorder.contiguous_run(Store.values, np.array([1, 2])) is not None
+    assert recorder.contiguous_run(Store.values, np.array([2, 0])) is None
+
+
 def test_a_stored_subset_and_a_scenario_format(fmu_dir, tmp_path):
     raw = {"name": "parq", "stop_time": 1.0, "record": {"format": "parquet"}}
     run = run_scenario(scenario_from_dict(raw, source="inline"), out=tmp_path, fmu_dir=fmu_dir, build=False,
