@@ -52,6 +52,7 @@ segment entry.
 from __future__ import annotations
 
 import bisect
+import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -139,11 +140,25 @@ def wrap(angle: float) -> float:
 def excitation_value(kind: str, amplitude: float, width: float, tau: float) -> float | None:
     """The excitation ``kind`` (doublet, 3211) at ``tau`` [s] after its start, or None once it
     has ended. A pulse edge at n*width counts as reached within TIME_EPS."""
-    edge = 0
+    return pulse_value(pulse_table(kind, amplitude, width), tau)
+
+
+def pulse_table(kind: str, amplitude: float, width: float) -> tuple[tuple[float, float], ...]:
+    """The pulses of an excitation as (the time [s] after its start at which the pulse has
+    ended, less TIME_EPS; the pulse's value): what :func:`pulse_value` reads."""
+    table, edge = [], 0
     for length, sign in PULSES[kind]:
         edge += length
-        if tau < edge * width - TIME_EPS:
-            return sign * amplitude
+        table.append((edge * width - TIME_EPS, sign * amplitude))
+    return tuple(table)
+
+
+def pulse_value(table: tuple[tuple[float, float], ...], tau: float) -> float | None:
+    """The value of the excitation of ``table`` (:func:`pulse_table`) at ``tau`` [s] after its
+    start, or None once it has ended."""
+    for end, value in table:
+        if tau < end:
+            return value
     return None
 
 
@@ -228,7 +243,17 @@ class SegmentSchedule:
         approach = any(s.kind == "approach" for s in self.segments)
         self.reads = (THRUST_TRIM,) + (READS if self.closed_loop else ()) + (APPROACH_READS if approach else ())
         self.out = (0.0, 0.0, 0.0, 0.0)
+        self._outputs = [self._output_function(seg) for seg in self.segments]
         self._reset()
+
+    def _output_function(self, seg: Segment) -> Callable[..., tuple[float, float, float, float]]:
+        """The function giving ``seg``'s four outputs, ``f(st, t, dt, y, values)``: chosen by
+        the segment's type once, with what the segment fixes (an excitation's pulse table)."""
+        if seg.kind in EXCITATIONS:
+            return functools.partial(self._excitation, seg, pulse_table(seg.kind, seg.amplitude, seg.width))
+        method = {"hands_off": self._hands_off, "stick": self._stick, "wings_level": self._wings_level,
+                  "approach": self._fly_approach, "turn": self._turn}[seg.kind]
+        return functools.partial(method, seg)
 
     def _reset(self) -> None:
         self._k: int | None = None
@@ -270,7 +295,7 @@ class SegmentSchedule:
         if i < 0:
             out = (0.0, 0.0, 0.0, st.out[3])
         else:
-            out = self._segment_output(self.segments[i], st, t, dt, y, values)
+            out = self._outputs[i](st, t, dt, y, values)
         st.t = t
         st.out = out
         return out
@@ -309,30 +334,36 @@ class SegmentSchedule:
                     d = -((-d) % (2.0 * math.pi))
                 st.to_go0 = d
 
-    def _segment_output(self, seg: Segment, st: _State, t: float, dt: float, y: dict[str, float],
-                        values: np.ndarray) -> tuple[float, float, float, float]:
+    def _hands_off(self, seg: Segment, st: _State, t: float, dt: float, y: dict[str, float],
+                   values: np.ndarray) -> tuple[float, float, float, float]:
+        return (0.0, 0.0, 0.0, st.out[3])
+
+    def _stick(self, seg: Segment, st: _State, t: float, dt: float, y: dict[str, float],
+               values: np.ndarray) -> tuple[float, float, float, float]:
         tau = t - seg.start
-        if seg.kind == "hands_off":
-            return (0.0, 0.0, 0.0, st.out[3])
-        if seg.kind == "stick":
-            out = [0.0, 0.0, 0.0, st.out[3]]
-            for j, name in enumerate(SIGNALS):
-                prog = seg.programs.get(name)
-                if prog is not None:
-                    out[j] = float(prog(0, tau, values))
-            return (out[0], out[1], out[2], out[3])
-        if seg.kind == "wings_level":
-            return self._fly(st, dt, y, 0.0)
-        if seg.kind == "approach":
-            return self._fly_approach(seg, st, dt, y)
-        if seg.kind == "turn":
-            dpsi = wrap(y["psi"] - st.psi_prev)
-            st.psi_prev = y["psi"]
-            st.turned += dpsi
-            phi_cmd = _clip(self.gains.k_psi * (st.to_go0 - st.turned), seg.bank)
-            return self._fly(st, dt, y, phi_cmd)
-        # doublet or 3211
-        shape = excitation_value(seg.kind, seg.amplitude, seg.width, tau)
+        out = [0.0, 0.0, 0.0, st.out[3]]
+        for j, name in enumerate(SIGNALS):
+            prog = seg.programs.get(name)
+            if prog is not None:
+                out[j] = float(prog(0, tau, values))
+        return (out[0], out[1], out[2], out[3])
+
+    def _wings_level(self, seg: Segment, st: _State, t: float, dt: float, y: dict[str, float],
+                     values: np.ndarray) -> tuple[float, float, float, float]:
+        return self._fly(st, dt, y, 0.0)
+
+    def _turn(self, seg: Segment, st: _State, t: float, dt: float, y: dict[str, float],
+              values: np.ndarray) -> tuple[float, float, float, float]:
+        dpsi = wrap(y["psi"] - st.psi_prev)
+        st.psi_prev = y["psi"]
+        st.turned += dpsi
+        phi_cmd = _clip(self.gains.k_psi * (st.to_go0 - st.turned), seg.bank)
+        return self._fly(st, dt, y, phi_cmd)
+
+    def _excitation(self, seg: Segment, pulses: tuple[tuple[float, float], ...], st: _State, t: float, dt: float,
+                    y: dict[str, float], values: np.ndarray) -> tuple[float, float, float, float]:
+        """A doublet or 3211 on its axis (``pulses``: :func:`pulse_table`), the base on the others."""
+        shape = pulse_value(pulses, t - seg.start)
         if seg.base == "wings_level":
             out = list(self._fly(st, dt, y, 0.0))
         else:
@@ -341,8 +372,8 @@ class SegmentSchedule:
             out[seg.axis] = shape
         return (out[0], out[1], out[2], out[3])
 
-    def _fly_approach(self, seg: Segment, st: _State, dt: float,
-                      y: dict[str, float]) -> tuple[float, float, float, float]:
+    def _fly_approach(self, seg: Segment, st: _State, t: float, dt: float, y: dict[str, float],
+                      values: np.ndarray) -> tuple[float, float, float, float]:
         """The approach: glide path, flare, localizer and autothrottle (``pilot.approach``)."""
         if y["h_ref"] < seg.glide_path.flare_height:
             st.V_target = seg.flare_airspeed if seg.flare_airspeed is not None else approach_airspeeds()[1]
