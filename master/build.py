@@ -18,14 +18,20 @@ machine's C compiler (``CC``, default cc) and the flags that keep its floating p
 CPython's (``KERNEL_FLAGS``). Without a compiler (or Python's headers) the FMU is built without
 the kernel and runs its pure-Python model; the build says so.
 
+Every bundled Python module travels with its bytecode (``add_bytecode``: hash-checked .pyc
+files, PEP 552), so a process loading the FMU does not compile its modules again.
+
 A build is skipped when the FMU exists and the hash of everything that goes into it (bundled
-sources, data, pythonfmu version, this file) matches the hash stored inside the FMU.
+sources, data, pythonfmu version, this file) matches the hash stored inside the FMU; the check
+reads each source file once for all FMUs (``SourceFiles``).
 """
 
 from __future__ import annotations
 
 import hashlib
+import importlib.util
 import json
+import marshal
 import os
 import shlex
 import shutil
@@ -107,27 +113,71 @@ def _compile_kernels(pkg: Path, spec: FmuSpec, log) -> list[str]:
     return built
 
 
-def _bundle_files(spec: FmuSpec) -> list[Path]:
-    files = [FMUS_ROOT / "__init__.py"]
-    for sub in ("common", "data", *spec.subpackages):
-        root = FMUS_ROOT / sub
-        files += sorted(p for p in root.rglob("*")
-                        if p.is_file() and "__pycache__" not in p.parts and p.suffix in (".py", ".toml", ".c", ".h"))
-    return files
+class SourceFiles:
+    """The bundled source files, each folder listed and each file read once: the FMUs of one
+    build check share common/ and data/ (12 FMUs read the same 80 files 480 times)."""
+
+    def __init__(self) -> None:
+        self._listings: dict[str, list[Path]] = {}
+        self._contents: dict[Path, bytes] = {}
+
+    def folder(self, sub: str) -> list[Path]:
+        """The files of subpackage ``sub`` that go into an FMU, sorted."""
+        if sub not in self._listings:
+            self._listings[sub] = sorted(p for p in (FMUS_ROOT / sub).rglob("*") if p.is_file()
+                                         and "__pycache__" not in p.parts and p.suffix in (".py", ".toml", ".c", ".h"))
+        return self._listings[sub]
+
+    def read(self, path: Path) -> bytes:
+        """The content of ``path``."""
+        if path not in self._contents:
+            self._contents[path] = path.read_bytes()
+        return self._contents[path]
 
 
-def source_hash(spec: FmuSpec) -> str:
-    """Hash of everything that goes into the FMU of ``spec``."""
+def _bundle_files(spec: FmuSpec, sources: SourceFiles | None = None) -> list[Path]:
+    sources = sources or SourceFiles()
+    return [FMUS_ROOT / "__init__.py"] + [f for sub in ("common", "data", *spec.subpackages)
+                                          for f in sources.folder(sub)]
+
+
+def source_hash(spec: FmuSpec, sources: SourceFiles | None = None) -> str:
+    """Hash of everything that goes into the FMU of ``spec`` (``sources``: the files read so
+    far by this build check)."""
     import pythonfmu  # late: only building (and its up-to-date check) needs pythonfmu
 
+    sources = sources or SourceFiles()
     h = hashlib.sha256()
     h.update(pythonfmu.__version__.encode())
-    h.update(Path(__file__).read_bytes())
+    h.update(sources.read(Path(__file__)))
     h.update(repr(spec).encode())
-    for f in _bundle_files(spec):
+    for f in _bundle_files(spec, sources):
         h.update(str(f.relative_to(FMUS_ROOT)).encode())
-        h.update(f.read_bytes())
+        h.update(sources.read(f))
     return h.hexdigest()
+
+
+def hash_checked_pyc(source: bytes, filename: str) -> bytes:
+    """The bytecode file of a module's ``source`` (PEP 552, checked hash): the interpreter
+    that imports the module compares the hash with the source and uses the compiled code
+    instead of compiling the source again. Compiled with optimization 0, the plain .pyc."""
+    code = compile(source, filename, "exec", dont_inherit=True, optimize=0)
+    checked_hash = 0b11
+    return (importlib.util.MAGIC_NUMBER + checked_hash.to_bytes(4, "little") + importlib.util.source_hash(source)
+            + marshal.dumps(code))
+
+
+def add_bytecode(fmu: Path) -> None:
+    """Add the bytecode of every Python module under resources/ to the FMU, in the
+    __pycache__ folder beside each source, for this interpreter (another Python version
+    ignores it and compiles the source). fmpy extracts an FMU into a new folder at every
+    load, so without it every process compiled the bundled modules anew (about 90 ms for a
+    flight's five FMUs)."""
+    with zipfile.ZipFile(fmu, "a") as zf:
+        sources = [n for n in zf.namelist() if n.startswith("resources/") and n.endswith(".py")]
+        for name in sources:
+            pyc = importlib.util.cache_from_source(name, optimization="")
+            zf.writestr(pyc, hash_checked_pyc(zf.read(name), name))
 
 
 def stored_hash(fmu: Path) -> str | None:
@@ -164,6 +214,7 @@ def build_fmu(spec: FmuSpec, out: Path, log=print) -> Path:
         fmu = out / f"{spec.identifier}.fmu"
         try:
             built = Path(FmuBuilder.build_FMU(script, dest=stage / "dist" / fmu.name, project_files=[pkg, info]))
+            add_bytecode(built)
             with replaced_atomically(fmu) as tmp:
                 shutil.copyfile(built, tmp)
         finally:
@@ -180,13 +231,14 @@ def build_all(out: Path = DEFAULT_OUT, force: bool = False, log=print, verbose: 
     ``log`` gets one line per FMU built (and, with ``verbose``, per FMU up to date)."""
     out = Path(out)
     paths = []
+    sources = SourceFiles()
     for spec in FMUS:
         target = out / f"{spec.identifier}.fmu"
         if not (FMUS_ROOT / (spec.adapter.replace(".", "/") + ".py")).is_file():
             log(f"{target}: skipped, adapter ftfc_fmus.{spec.adapter} does not exist yet")
             paths.append(target)
             continue
-        if not force and target.exists() and stored_hash(target) == source_hash(spec):
+        if not force and target.exists() and stored_hash(target) == source_hash(spec, sources):
             if verbose:
                 log(f"{target}: up to date")
         else:

@@ -1,5 +1,6 @@
 """Build pipeline: incremental builds, unique module names, bundled data, CLI verdicts."""
 
+import importlib.util
 import stat
 import zipfile
 from concurrent.futures import ProcessPoolExecutor
@@ -40,12 +41,29 @@ def test_every_fmu_bundles_unique_module_names_and_the_data_file(fmu_dir):
             names = zf.namelist()
         tops = {n.split("/")[1].removesuffix(".py") for n in names
                 if n.startswith("resources/") and (n.endswith(".py") or n.count("/") > 1)}
-        ours = tops - {"pythonfmu", "ftfc_build.json", "slavemodule.txt"}
+        ours = tops - {"pythonfmu", "ftfc_build.json", "slavemodule.txt", "__pycache__"}
         assert ours == {spec.package, spec.script_module}, ours
         assert f"resources/{spec.package}/data/citation500.toml" in names
         for top in ours:
             assert top not in seen, f"{top} in {seen.get(top)} and {spec.identifier}"
             seen[top] = spec.identifier
+
+
+def test_every_bundled_module_carries_its_hash_checked_bytecode(fmu_dir):
+    """fmpy extracts an FMU into a new folder at every load: without the bytecode in the FMU
+    every process compiled the bundled modules anew. The .pyc beside each source is checked
+    against the source's hash (PEP 552), so an edited source is compiled, not the stale code."""
+    for spec in FMUS:
+        with zipfile.ZipFile(fmu_dir / f"{spec.identifier}.fmu") as zf:
+            names = set(zf.namelist())
+            sources = [n for n in names if n.startswith("resources/") and n.endswith(".py")]
+            assert f"resources/{spec.package}/common/fmi.py" in sources
+            for name in sources:
+                pyc = importlib.util.cache_from_source(name, optimization="")
+                assert pyc in names, f"{spec.identifier}: no bytecode for {name}"
+                header = zf.read(pyc)[:16]
+                assert header[:4] == importlib.util.MAGIC_NUMBER and int.from_bytes(header[4:8], "little") == 0b11
+                assert header[8:] == importlib.util.source_hash(zf.read(name)), name
 
 
 def test_every_variable_of_every_fmu_has_a_description_and_every_real_a_unit(fmu_dir):
