@@ -29,7 +29,6 @@ from ftfc_fmus.actuators.failures import (
     SurfaceFailure,
     split_failure,
 )
-from ftfc_fmus.airframe.damage_schedule import PARTS
 from ftfc_fmus.common.aircraft import SURFACES
 from ftfc_fmus.common.surfaces import SPLIT_SURFACES, SURFACES_OF
 
@@ -106,6 +105,10 @@ def _surface_entry(entry: dict[str, Any], where: str, number) -> dict[str, Any]:
 
 
 def _damage_entry(entry: dict[str, Any], where: str, number) -> dict[str, Any]:
+    # late: the damage schedule brings the airframe's model and damage modules, which every
+    # run's start-up paid (about 25 ms) for scenarios without a damage entry
+    from ftfc_fmus.airframe.damage_schedule import PARTS
+
     part = entry["damage"]
     if part not in PARTS:
         raise FtfcError(f"{where}.damage = {part!r}: no such part ({', '.join(PARTS)})")
