@@ -7,6 +7,7 @@ instances are named by role (airframe, actuators, identifier, controller).
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import zipfile
 from pathlib import Path
@@ -25,6 +26,21 @@ REQUIRED_OUTPUTS = {
 }
 """Outputs an FMU must have to serve a role (a controller: one of ``CONTROLLER_COMMAND_SETS``,
 checked by ``check_role``)."""
+
+
+def read_description(path: Path):
+    """The model description of the FMU file ``path`` (fmpy's, not validated), read once per
+    version of the file in a process: a run's preflight, role checks and engine each ask for
+    it, and a campaign for every run. Cached by the resolved path, the modification time and
+    the size (a rebuilt FMU is read anew); the callers only read it."""
+    path = Path(path).resolve()
+    stat = path.stat()
+    return _read_description(str(path), stat.st_mtime_ns, stat.st_size)
+
+
+@functools.lru_cache(maxsize=64)
+def _read_description(path: str, mtime_ns: int, size: int):
+    return read_model_description(path, validate=False)
 
 
 def bundled_modules(fmu: Path) -> dict[str, str]:
@@ -75,7 +91,7 @@ def check_role(instance: str, path: Path, md=None) -> None:
     if role is None:
         return
     if md is None:
-        md = read_model_description(str(path), validate=False)
+        md = read_description(path)
     outputs = {v.name for v in md.modelVariables if v.causality == "output"}
     missing = [name for name in REQUIRED_OUTPUTS[role] if name not in outputs]
     if role == "controller" and not any(set(c) <= outputs for c in CONTROLLER_COMMAND_SETS):
@@ -89,7 +105,7 @@ def _description(path: Path):
     """The model description of an FMU file, or None if it cannot be read (the engine says
     why when it loads the file)."""
     try:
-        return read_model_description(str(path), validate=False)
+        return read_description(path)
     except Exception:
         return None
 

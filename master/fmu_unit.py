@@ -18,10 +18,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from fmpy import extract, read_model_description
+from fmpy import extract
 from fmpy.fmi2 import FMU2Slave
 
-from .checks import check_module_clashes
+from .checks import check_module_clashes, read_description
 from .errors import FtfcError
 from .fmu_log import FmuLog
 
@@ -198,7 +198,7 @@ def load_units(paths: dict[str, Path], start_time: float, into: dict[str, FmuUni
     descriptions = {}
     for name, path in paths.items():
         try:
-            md = read_model_description(str(path), validate=False)
+            md = read_description(path)
         except Exception as exc:
             raise FtfcError(f"instance {name}: {path} is not a readable FMU ({exc})") from None
         if md.coSimulation is None:

@@ -20,9 +20,8 @@ from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any, NamedTuple
 
-from fmpy import read_model_description
-
 from .build import source_hash, stored_hash
+from .checks import read_description
 from .errors import FtfcError
 from .fmu_unit import check_settable, check_type, split_parameter
 from .scenario import Scenario
@@ -48,7 +47,7 @@ class Variable(NamedTuple):
 def fmu_variables(fmu: Path) -> dict[str, Variable]:
     """The variables of an FMU file (one-line error if it is not a readable FMU)."""
     try:
-        md = read_model_description(str(fmu), validate=False)
+        md = read_description(fmu)
     except Exception as exc:   # not a zip, no or broken modelDescription.xml
         raise FtfcError(f"{fmu}: not a readable FMU ({exc})") from None
     return {v.name: Variable(v.type, v.causality) for v in md.modelVariables}

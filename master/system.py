@@ -17,7 +17,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from fmpy import read_model_description
 from ftfc_fmus.common.aircraft import citation
 from ftfc_fmus.common.contract import (
     CONNECTIONS,
@@ -29,6 +28,7 @@ from ftfc_fmus.common.contract import (
 )
 from ftfc_fmus.common.surfaces import SURFACES_OF
 
+from .checks import read_description
 from .cosim import derived_order
 from .errors import FtfcError
 from .ssp import Component, System, write_ssp
@@ -202,7 +202,7 @@ def prune_connections(system: System) -> None:
     if ctrl is None or not ctrl.fmu.is_file():
         return
     try:
-        md = read_model_description(str(ctrl.fmu), validate=False)
+        md = read_description(ctrl.fmu)
     except Exception as exc:   # not a zip, no or broken modelDescription.xml
         raise FtfcError(f"controller FMU {ctrl.fmu}: not a readable FMU ({exc})") from None
     inputs = {v.name for v in md.modelVariables if v.causality == "input"}
