@@ -41,7 +41,7 @@ from .rls import BatchRLS
 
 KERNEL = import_kernel(__package__, "identifier_kernel")
 """The compiled module, or why it is missing (``common.kernels.import_kernel``)."""
-VERIFIED_SOURCE = "acac5ccae287b1a43a84b49db0d10fa3162df0ee4a4f580c592b03fece505661"
+VERIFIED_SOURCE = "290aaf6fec5510850fb260cbcf5cbb295ad4ede73de1e137d0c8a07f18d9c42d"
 """sha256 of the Python source files identifier_kernel.c restates (``python_source_fingerprint``);
 the compiled path runs only while they match (tests/test_compiled_identifier.py checks it)."""
 CHANNEL_LAYOUT = (("X", "Y", "Z", "L", "M", "N"), 6)

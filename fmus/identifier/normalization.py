@@ -29,7 +29,32 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy import integrate, optimize, stats
+from scipy import integrate, optimize, special
+
+# The distributions' functions straight from scipy.special (what scipy.stats' chi2 and norm
+# evaluate, in the same operations: equal bit for bit, tests/test_monitor_thresholds.py), so
+# that an FMU instance does not import scipy.stats (about a tenth of a second per process).
+
+
+def chi2_isf(p: float, k: float) -> float:
+    """The chi-square(k) quantile exceeded with probability p (``scipy.stats.chi2.isf``)."""
+    return float(special.chdtri(k, p))
+
+
+def chi2_sf(x: float, k: float) -> float:
+    """P(X > x) for X chi-square(k) (``scipy.stats.chi2.sf``)."""
+    return float(special.chdtrc(k, x))
+
+
+def chi2_pdf(x: float, k: float) -> float:
+    """The chi-square(k) density at x > 0 (``scipy.stats.chi2.pdf``, its log-density's terms
+    in its order)."""
+    return float(np.exp(special.xlogy(k / 2.0 - 1, x) - x / 2.0 - special.gammaln(k / 2.0) - (np.log(2) * k) / 2.0))
+
+
+def norm_isf(p: float) -> float:
+    """The unit normal's quantile exceeded with probability p (``scipy.stats.norm.isf``)."""
+    return float(-special.ndtri(p))
 
 CLIP = 9.0
 """Samples of e^2 lambda / s above CLIP sigma^2 are clipped in the sigma^2 average once armed."""
@@ -68,9 +93,9 @@ def threshold(statistic: int, rate_per_hour: float, sample_time: float, n_av: in
         raise ValueError(f"sample time = {sample_time} s: must be positive")
     p = min(sample_probability(rate_per_hour, sample_time), 0.5)
     if statistic == 1:
-        return float(stats.chi2.isf(p, n_av)) / n_av
+        return chi2_isf(p, n_av) / n_av
     if statistic == 2:
-        return float(stats.chi2.isf(p, window - 1)) / (window - 1)
+        return chi2_isf(p, window - 1) / (window - 1)
     return product_sum_isf(p / 2.0, window - k_gap) / window
 
 
@@ -78,14 +103,14 @@ def product_sum_sf(x: float, m: int) -> float:
     """P(S > x) for S the sum of m independent products of two independent unit normals,
     S = (X1 - X2) / 2 with X1, X2 chi-square(m): the integral over X2 of the chi-square tail."""
     def integrand(y: float) -> float:
-        return float(stats.chi2.pdf(y, m) * stats.chi2.sf(2.0 * x + y, m))
+        return chi2_pdf(y, m) * chi2_sf(2.0 * x + y, m)
     return float(integrate.quad(integrand, 0.0, np.inf, limit=200)[0])
 
 
 def product_sum_isf(p: float, m: int) -> float:
     """The x with P(S > x) = p (:func:`product_sum_sf`), found by bracketing."""
     sd = math.sqrt(m)
-    hi = sd * max(float(stats.norm.isf(p)), 1.0)
+    hi = sd * max(norm_isf(p), 1.0)
     while product_sum_sf(hi, m) > p:
         hi *= 1.5
     return float(optimize.brentq(lambda x: math.log(product_sum_sf(x, m)) - math.log(p), 0.0, hi,
