@@ -6,9 +6,8 @@ import sys
 
 import numpy as np
 import pytest
-from scipy import stats
-
 from ftfc_fmus.identifier import normalization
+from scipy import stats
 
 
 def _cases(seed: int = 3):
