@@ -44,6 +44,7 @@ from pathlib import Path
 
 import ftfc_fmus
 
+from . import csv_kernel
 from .files import replaced_atomically
 from .system import FMUS, FmuSpec, write_default_ssp
 
@@ -262,6 +263,7 @@ def build_project(out: Path = DEFAULT_OUT, force: bool = False, log=print, verbo
     them. Returns the default archive's path (None if an FMU is missing)."""
     out = Path(out)
     ssp = Path(ssp) if ssp is not None else default_ssp_path(out)
+    csv_kernel.ensure_built(log)
     paths = build_all(out, force=force, log=log, verbose=verbose)
     missing = [p.name for p in paths if not p.is_file()]
     if missing:

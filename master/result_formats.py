@@ -24,6 +24,7 @@ from typing import Protocol
 
 import numpy as np
 
+from .csv_kernel import csv_rows
 from .errors import FtfcError
 
 FORMATS = {"csv": ".csv", "mat": ".mat", "parquet": ".parquet"}
@@ -73,15 +74,15 @@ def _pyarrow():
 
 # ---------------------------------------------------------------------- csv
 class CsvWriter:
-    """results.csv: the header, then each block as text (``%.17g``)."""
+    """results.csv: the header, then each block as text (``%.17g``; ``ftfc.csv_kernel``)."""
 
     def __init__(self, path: Path, names: list[str], units: dict[str, str], descriptions: dict[str, str]) -> None:
         self.path = path
-        self._file = open(path, "w")
-        self._file.write(",".join(["time", *names]) + "\n")
+        self._file = open(path, "wb")
+        self._file.write((",".join(["time", *names]) + "\n").encode())
 
     def append(self, time: np.ndarray, block: np.ndarray) -> None:
-        np.savetxt(self._file, np.column_stack([time, block]), delimiter=",", fmt="%.17g")
+        self._file.write(csv_rows(time, block))
 
     def close(self) -> Path:
         self._file.close()

@@ -1,0 +1,75 @@
+"""results.csv's rows in C (ftfc.csv_kernel): the same bytes as numpy.savetxt's "%.17g", the
+fallback, and FTFC_KERNELS."""
+
+import os
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from ftfc import csv_kernel
+
+needs_compiler = pytest.mark.skipif(shutil.which(os.environ.get("CC") or "cc") is None,
+                                    reason="no C compiler (cc): the CSV rows are written by numpy.savetxt")
+
+
+def _hard_values(seed: int = 7) -> np.ndarray:
+    """Values whose text is easy to get wrong: signed zeros, NaN of either sign, infinities,
+    subnormals, the extremes, integers, exact decimals, powers of ten, random magnitudes."""
+    rng = np.random.default_rng(seed)
+    special = [0.0, -0.0, np.nan, -np.nan, np.inf, -np.inf, 5e-324, -5e-324, 2.2250738585072014e-308,
+               1.7976931348623157e308, -1.7976931348623157e308, 1.0, -1.0, 0.1, 1e16, 1e17, 123456789012345678.0,
+               1e-4, 9.9999999999999995e-5, 1e-5, 0.5, 100.0, 1e21, 1e22]
+    powers = [10.0 ** k for k in range(-320, 309, 7)]
+    random = rng.normal(size=3000) * 10.0 ** rng.integers(-30, 30, size=3000)
+    bits = rng.integers(0, 2**63, size=3000, dtype=np.uint64).view(np.float64)
+    return np.concatenate((special, powers, -np.array(powers), random, bits))
+
+
+@needs_compiler
+def test_compiled_rows_equal_savetxt():
+    assert csv_kernel.ensure_built() is not None
+    values = _hard_values()
+    values = values[: len(values) // 7 * 7]
+    time, block = values[::7].copy(), values.reshape(-1, 7)[:, 1:]
+    module = csv_kernel.row_formatter()
+    assert module is not None
+    text = module.format_rows(np.ascontiguousarray(time), np.ascontiguousarray(block))
+    assert text == csv_kernel._savetxt_rows(time, block)
+
+
+@needs_compiler
+def test_compiled_rows_of_a_strided_or_integer_block():
+    csv_kernel.ensure_built()
+    block = np.arange(60, dtype=np.int64).reshape(6, 10)[:, ::2]
+    time = np.linspace(0.0, 0.05, 6)
+    assert csv_kernel.csv_rows(time, block) == csv_kernel._savetxt_rows(time, block.astype(float))
+
+
+def test_wrong_arrays_are_refused_with_a_message():
+    module = csv_kernel.row_formatter()
+    if module is None:
+        pytest.skip("the compiled module is not available here")
+    with pytest.raises(TypeError, match="float64"):
+        module.format_rows(np.zeros(3, dtype=np.float32), np.zeros((3, 2)))
+    with pytest.raises(ValueError, match="row counts"):
+        module.format_rows(np.zeros(3), np.zeros((4, 2)))
+
+
+def _run(code: str, **env) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          env={**os.environ, **env})
+
+
+def test_python_mode_and_a_missing_module(tmp_path):
+    code = ("import numpy as np; from ftfc import csv_kernel as c; "
+            "print(c.row_formatter() is None, c.csv_rows(np.zeros(2), np.ones((2, 2))) == b'0,1,1\\n0,1,1\\n')")
+    python = _run(code, FTFC_KERNELS="python")
+    assert python.stdout.split() == ["True", "True"], python.stderr
+    empty = _run(code, FTFC_KERNELS="auto", XDG_CACHE_HOME=str(tmp_path))
+    assert empty.stdout.split() == ["True", "True"], empty.stderr
+    required = _run(code, FTFC_KERNELS="compiled", XDG_CACHE_HOME=str(tmp_path))
+    assert required.returncode != 0 and "not compiled" in required.stderr
+
