@@ -8,7 +8,6 @@ import sys
 
 import numpy as np
 import pytest
-
 from ftfc import csv_kernel
 
 needs_compiler = pytest.mark.skipif(shutil.which(os.environ.get("CC") or "cc") is None,
