@@ -22,7 +22,7 @@ Every bundled Python module travels with its bytecode (``add_bytecode``: hash-ch
 files, PEP 552), so a process loading the FMU does not compile its modules again.
 
 A build is skipped when the FMU exists and the hash of everything that goes into it (bundled
-sources, data, pythonfmu version, this file) matches the hash stored inside the FMU; the check
+sources, data, pythonfmu version, this file and ``kernel_build``) matches the hash stored inside the FMU; the check
 reads each source file once for all FMUs (``SourceFiles``).
 """
 
@@ -32,20 +32,17 @@ import hashlib
 import importlib.util
 import json
 import marshal
-import os
-import shlex
 import shutil
-import subprocess
 import sys
-import sysconfig
 import tempfile
 import zipfile
 from pathlib import Path
 
 import ftfc_fmus
 
-from . import csv_kernel
+from . import csv_kernel, kernel_build
 from .files import replaced_atomically
+from .kernel_build import KERNEL_FLAGS, KernelBuildError, compile_kernel  # noqa: F401 (the build's names)
 from .system import FMUS, FmuSpec, write_default_ssp
 
 FMUS_ROOT = Path(ftfc_fmus.__file__).resolve().parent
@@ -70,33 +67,6 @@ class {identifier}(_Adapter):
         _ctypes.pythonapi.Py_IncRef(_ctypes.py_object(globals()))
         super().__init__(**kwargs)
 '''
-
-
-KERNEL_FLAGS = ("-O2", "-fPIC", "-shared", "-fno-fast-math", "-ffp-contract=off", "-fno-strict-aliasing")
-"""Compiler flags of the kernels: optimized, but no fast-math and no FMA contraction (so the
-C doubles are CPython's float results bit for bit); no -march=native (the FMU moves)."""
-
-
-class KernelBuildError(RuntimeError):
-    """A kernel's C source did not compile (no compiler, no Python headers, an error)."""
-
-
-def compile_kernel(source: Path, dest_dir: Path, glue: Path | None = None) -> Path:
-    """Compile the kernel ``source`` (``<name>.c``) into the extension module
-    ``dest_dir/<name><EXT_SUFFIX>``; return its path (``KernelBuildError`` on failure).
-    ``glue``: the folder of ``kernel_glue.h`` (default: ftfc_fmus/common)."""
-    compiler = shlex.split(os.environ.get("CC") or "cc")
-    target = Path(dest_dir) / f"{source.stem}{sysconfig.get_config_var('EXT_SUFFIX') or '.so'}"
-    includes = [f"-I{sysconfig.get_paths()['include']}", f"-I{glue or FMUS_ROOT / 'common'}"]
-    command = [*compiler, *KERNEL_FLAGS, *includes, str(source), "-o", str(target), "-lm"]
-    try:
-        done = subprocess.run(command, capture_output=True, text=True)
-    except OSError as exc:
-        raise KernelBuildError(f"{source.name}: compiler {compiler[0]} not found ({exc})") from None
-    if done.returncode != 0:
-        first = (done.stderr.strip().splitlines() or ["no message"])[0]
-        raise KernelBuildError(f"{source.name}: {compiler[0]} failed: {first}")
-    return target
 
 
 def _compile_kernels(pkg: Path, spec: FmuSpec, log) -> list[str]:
@@ -151,6 +121,7 @@ def source_hash(spec: FmuSpec, sources: SourceFiles | None = None) -> str:
     h = hashlib.sha256()
     h.update(pythonfmu.__version__.encode())
     h.update(sources.read(Path(__file__)))
+    h.update(sources.read(Path(kernel_build.__file__)))       # the compiler's flags
     h.update(repr(spec).encode())
     for f in _bundle_files(spec, sources):
         h.update(str(f.relative_to(FMUS_ROOT)).encode())

@@ -5,7 +5,7 @@ Formatting the validation flight's 30001 rows of 153 values with numpy.savetxt's
 took 1.7 s of its 5.9 s; the C loop calls the function Python's ``%`` calls for each value
 (``PyOS_double_to_string``) without the Python objects, the same bytes
 (``tests/test_csv_kernel.py``) in 1.3 s. The module is not part of an FMU: the master compiles it with the
-kernels' compiler and flags (``ftfc.build.compile_kernel``) when the build check runs
+kernels' compiler and flags (``ftfc.kernel_build.compile_kernel``) when the build check runs
 (``ensure_built``, once per source version and Python), into
 ``$XDG_CACHE_HOME/ftfc/kernels/<source hash>/`` (default ``~/.cache``). Without a compiler,
 or with ``FTFC_KERNELS=python``, results.csv is written by numpy.savetxt;
@@ -26,6 +26,8 @@ from types import ModuleType
 import numpy as np
 from ftfc_fmus.common import kernels
 
+from .kernel_build import KERNEL_FLAGS, KernelBuildError, compile_kernel
+
 SOURCE = Path(__file__).with_name("csv_text.c")
 """The C source of the ``csv_text`` extension module."""
 _state: dict[str, ModuleType | str] = {}
@@ -34,8 +36,6 @@ _state: dict[str, ModuleType | str] = {}
 
 def cache_folder() -> Path:
     """The folder of this source version's compiled module (module text)."""
-    from .build import KERNEL_FLAGS
-
     base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
     tag = hashlib.sha256(SOURCE.read_bytes() + " ".join(KERNEL_FLAGS).encode()).hexdigest()[:16]
     return base / "ftfc" / "kernels" / f"csv_text-{tag}"
@@ -50,8 +50,6 @@ def ensure_built(log=print) -> Path | None:
     """Compile the module into the cache unless it is there; its path, or None (with one log
     line) when it cannot be compiled. Two processes may race: each compiles into a folder
     of its own and moves the module into place."""
-    from .build import KernelBuildError, compile_kernel
-
     target = module_path()
     if target.is_file() or kernels.mode() == "python":
         return target if target.is_file() else None

@@ -150,7 +150,8 @@ def test_the_controller_and_actuator_fmus_fly_the_same_flight_both_ways(fmu_dir,
     for mode in ("python", "compiled"):
         monkeypatch.setenv(kernels.ENVIRONMENT_VARIABLE, mode)     # compiled: an error if unavailable
         runs[mode] = run_scenario(ROOT / "scenarios" / "smoke.toml", controller=law, out=None, fmu_dir=fmu_dir,
-                                  build=False, plots=False, stop_time=8.0)
+                                  build=False, plots=False, stop_time=8.0,
+                                  parameters={"identifier.compiled": False})   # to a bound: test_compiled_identifier.py
     python, fast = runs["python"].results, runs["compiled"].results
     assert python.names == fast.names
     for name in python.names:
