@@ -28,19 +28,12 @@ enum {
 /* The held inputs of a step, in this order. */
 enum { I_de, I_da, I_dr, I_ded, I_das, I_da2, I_thrust, I_wn, I_we, I_wd, I_pg, I_qg, I_rg, I_COUNT };
 
-static double density(const double *P, double h)
-{
-    if (h <= P[P_H_TROPOPAUSE])
-        return P[P_RHO0] * pow(1.0 + P[P_LAPSE] * h / P[P_T0], P[P_EXPONENT]);
-    return P[P_RHO_TROPOPAUSE] * exp(P[P_K_STRATOSPHERE] * (h - P[P_H_TROPOPAUSE]));
-}
-
 /* forces(): out = X, Y, Z, L, M, N, V, alpha, beta, rho, qbar (air-relative u..r). */
 static void forces(const double *P, double u, double v, double w, double p, double q, double r,
                    double z_d, const double *in, double *out)
 {
     const double V = sqrt(u * u + v * v + w * w);
-    const double rho = density(P, -z_d);
+    const double rho = isa_density(P + P_RHO0, -z_d);
     const double qbar = 0.5 * rho * V * V;
     double X = 0.0, Y = 0.0, Z = 0.0, L = 0.0, M = 0.0, N = 0.0, alpha = 0.0, beta = 0.0;
     if (V > 0.0) {

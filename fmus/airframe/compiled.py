@@ -21,7 +21,7 @@ from collections.abc import Sequence
 from dataclasses import fields
 
 from ..common import atmosphere
-from ..common.kernels import import_kernel, select_kernel, shape_reason, source_fingerprint, unsupported
+from ..common.kernels import import_kernel, isa_parameters, select_kernel, shape_reason, source_fingerprint, unsupported
 from . import ground_effect
 from . import model as model_module
 from .model import CROSS_EFFECTS, STILL_AIR, SYMMETRIC, AirframeModel, Switches
@@ -78,9 +78,7 @@ def kernel_parameters(model: AirframeModel) -> bytes:
     inertia = [Ixx, Iyy, Izz, Ixz, -Ixz, Izz / gamma, Ixz / gamma, 1.0 / Iyy, Ixx / gamma]
     sw, m = model.switches, model.mass
     switches = [1.0 if sw.aero else 0.0, 1.0 if sw.thrust else 0.0, atmosphere.G0 if sw.gravity else 0.0]
-    T = atmosphere.T_TROPOPAUSE
-    air = [atmosphere.RHO0, atmosphere.LAPSE_TROPOSPHERE, atmosphere.T0, atmosphere._EXPONENT,
-           atmosphere.H_TROPOPAUSE, atmosphere.RHO_TROPOPAUSE, -atmosphere.G0 / (atmosphere.R * T)]
+    air = isa_parameters()
     ground = model.ground
     ge = [0.0 if ground is None else 1.0, 0.0 if ground is None else ground.elevation,
           *ground_effect.wing_constants(ac.S, ac.b), ground_effect.MIN_HEIGHT]

@@ -11,6 +11,18 @@
 
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
+#include <math.h>
+
+/* The ISA density of common/atmosphere.py (``density``) at altitude h [m], from the seven
+ * constants kernels.isa_parameters() puts in a kernel's parameter block, in this order. */
+enum { ISA_RHO0, ISA_LAPSE, ISA_T0, ISA_EXPONENT, ISA_H_TROPOPAUSE, ISA_RHO_TROPOPAUSE, ISA_K_STRATOSPHERE, ISA_COUNT };
+
+static double isa_density(const double *isa, double h)
+{
+    if (h <= isa[ISA_H_TROPOPAUSE])
+        return isa[ISA_RHO0] * pow(1.0 + isa[ISA_LAPSE] * h / isa[ISA_T0], isa[ISA_EXPONENT]);
+    return isa[ISA_RHO_TROPOPAUSE] * exp(isa[ISA_K_STRATOSPHERE] * (h - isa[ISA_H_TROPOPAUSE]));
+}
 
 /* n doubles out of a sequence (list or tuple) into dst; 0 on success, -1 with an exception set. */
 static int read_doubles(PyObject *seq, double *dst, Py_ssize_t n, const char *what)

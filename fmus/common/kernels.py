@@ -96,3 +96,14 @@ def source_fingerprint(*modules: ModuleType) -> str | None:
     except (OSError, TypeError):
         return None
     return h.hexdigest()
+
+
+def isa_parameters() -> list[float]:
+    """The seven ISA constants of ``common.atmosphere`` in the order of kernel_glue.h's
+    ``isa_density`` (which every kernel that needs the air density calls on its block)."""
+    from . import atmosphere
+
+    a = atmosphere
+    return [a.RHO0, a.LAPSE_TROPOSPHERE, a.T0, a._EXPONENT, a.H_TROPOPAUSE, a.RHO_TROPOPAUSE,
+            -a.G0 / (a.R * a.T_TROPOPAUSE)]
+

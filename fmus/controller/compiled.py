@@ -21,7 +21,7 @@ import struct
 from dataclasses import fields
 
 from ..common import atmosphere
-from ..common.kernels import import_kernel, select_kernel, shape_reason, source_fingerprint, unsupported
+from ..common.kernels import import_kernel, isa_parameters, select_kernel, shape_reason, source_fingerprint, unsupported
 from . import andi, common, onboard_model, pi, rotational
 from .andi import GUARDED, ANDILaw, EffectivenessGuard, GuardConfig
 from .common import CommonConfig, RateLaw
@@ -120,9 +120,7 @@ def kernel_parameters(law: RateLaw) -> bytes:
     frame = [LAWS[type(law)], c.tau_cmd, c.tau_beta, c.k_beta, c.ki_beta, 1.0 if c.beta_feedforward else 0.0,
              1.0 if c.turn_coordination else 0.0, atmosphere.G0, common.V_MIN, *law.de_lim, *law.da_lim, *law.dr_lim]
     gains = [getattr(pi_gains, name) for name in _CONFIG_FIELDS[PIGains]]
-    T = atmosphere.T_TROPOPAUSE
-    air = [atmosphere.RHO0, atmosphere.LAPSE_TROPOSPHERE, atmosphere.T0, atmosphere._EXPONENT,
-           atmosphere.H_TROPOPAUSE, atmosphere.RHO_TROPOPAUSE, -atmosphere.G0 / (atmosphere.R * T)]
+    air = isa_parameters()
     values = [float(v) for v in frame + gains + _andi_parameters(law) + air]
     return struct.pack(f"{len(values)}d", *values)
 

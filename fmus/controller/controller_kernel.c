@@ -246,13 +246,6 @@ static void pi_surfaces(const double *P, const Frame *f, double de_trim, const d
     u[2] = P[P_PI_KP_DR] * e[2] + P[P_PI_KI_DR] * f->i_r;
 }
 
-static double density(const double *P, double h)
-{
-    if (h <= P[P_H_TROPOPAUSE])
-        return P[P_RHO0] * pow(1.0 + P[P_LAPSE] * h / P[P_T0], P[P_EXPONENT]);
-    return P[P_RHO_TROPOPAUSE] * exp(P[P_K_STRATOSPHERE] * (h - P[P_H_TROPOPAUSE]));
-}
-
 /* The guard's state (andi.py EffectivenessGuard): accepted (a list of 3) and rejections. */
 typedef struct {
     PyObject *dict, *accepted;
@@ -330,7 +323,7 @@ static int andi_invert(const double *P, Guard *g, const double *d, const double 
     double V = d[E_V];
     if (V < P[P_V_MIN])
         V = P[P_V_MIN];
-    const double qS = 0.5 * density(P, d[E_H]) * V * V * P[P_S];
+    const double qS = 0.5 * isa_density(P + P_RHO0, d[E_H]) * V * V * P[P_S];
     const double p = d[E_P], q = d[E_Q], r = d[E_R], alpha = d[E_ALPHA], beta = d[E_BETA];
     const double Ixx = P[P_IXX], Iyy = P[P_IYY], Izz = P[P_IZZ], Ixz = P[P_IXZ], b = P[P_B], c = P[P_C];
     const double pitch_damping = d[E_CMQ] * q * c / V;

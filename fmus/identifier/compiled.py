@@ -30,7 +30,15 @@ from collections.abc import Callable
 from typing import Any
 
 from ..common import atmosphere
-from ..common.kernels import import_kernel, mode, select_kernel, shape_reason, source_fingerprint, unsupported
+from ..common.kernels import (
+    import_kernel,
+    isa_parameters,
+    mode,
+    select_kernel,
+    shape_reason,
+    source_fingerprint,
+    unsupported,
+)
 from . import excitation, filters, model, monitors, normalization, reconstruction, rls
 from .excitation import RegressorGate
 from .filters import IdentificationFilters
@@ -128,9 +136,7 @@ def kernel_parameters(m: IdentifierModel) -> bytes:
     times = [m._V_min, *m._cal, m._holdoff, gate.snr2, gate.tau, gate.noise_tau, noise.tau, noise.tau_rise,
              noise.floor2, normalization.CLIP]
     ring = [len(mon.ring), *mon._windows, mon.k_gap, mon.length]
-    T = atmosphere.T_TROPOPAUSE
-    air = [atmosphere.RHO0, atmosphere.LAPSE_TROPOSPHERE, atmosphere.T0, atmosphere._EXPONENT,
-           atmosphere.H_TROPOPAUSE, atmosphere.RHO_TROPOPAUSE, -atmosphere.G0 / (atmosphere.R * T)]
+    air = isa_parameters()
     values = [float(v) for v in _flags(m) + times + ring + list(m._reconstruction) + air]
     values += [float(len(_EST_W_IDX)), *map(float, _EST_W_IDX)]
     return struct.pack(f"{len(values)}d", *values)

@@ -163,13 +163,6 @@ static int set_truth(Binding *k, int object, int name, int value)
 
 /* ---------------------------------------------------------------- reconstruction (reconstruction.py) */
 
-static double density(const double *P, double h)
-{
-    if (h <= P[P_H_TROPOPAUSE])
-        return P[P_RHO0] * pow(1.0 + P[P_LAPSE] * h / P[P_T0], P[P_EXPONENT]);
-    return P[P_RHO_TROPOPAUSE] * exp(P[P_K_STRATOSPHERE] * (h - P[P_H_TROPOPAUSE]));
-}
-
 enum { I_V, I_ALPHA, I_BETA, I_P, I_Q, I_R, I_PDOT, I_QDOT, I_RDOT, I_AX, I_AY, I_AZ, I_H, I_THRUST,
        I_DE, I_DA, I_DR };
 
@@ -642,7 +635,7 @@ static int step_inputs(Binding *k, PyObject *const *args, PyObject *time)
         sum += x[i];
     if (!isfinite(sum))
         return 0;
-    const double rho = density(k->P, x[I_H]);
+    const double rho = isa_density(k->P + P_RHO0, x[I_H]);
     measurements(k->P, x, rho, k->d[A_M2]);
     if (weight(k, 0.5 * rho * x[I_V] * x[I_V], &w) < 0 || update(k, t, w) < 0)
         return -1;
