@@ -26,12 +26,15 @@ def shipped() -> dict:
         return tomllib.load(f)
 
 
-def _plants(data: dict) -> tuple[list[lmi.Plant], np.ndarray, np.ndarray]:
-    """The augmented vertices rebuilt from the file's linear models (airspeed hold closed)."""
+def _plants(data: dict, faults_only: bool = False) -> tuple[list[lmi.Plant], np.ndarray, np.ndarray]:
+    """The augmented vertices rebuilt from the file's linear models (airspeed hold closed): all
+    of them, or only the fault polytope's (the vertices at the design airspeed)."""
     st = data["settings"]
     mass = citation().mass
     plants = []
     for v in data["vertex"]:
+        if faults_only and v["airspeed"] != st["airspeed"]:
+            continue
         A = np.array(v["A"])
         Bt = np.array(v["B_thrust"])
         A[:, STATE_NAMES.index("u")] -= mass * st["k_u"] * Bt
@@ -77,9 +80,11 @@ def test_reliable_law_stabilizes_every_vertex_and_interior_point_within_its_boun
     achieved = [lmi.h2_norm(p, K, C1, D1) for p in plants]
     assert all(math.isfinite(a) for a in achieved)
     assert all(a < b for a, b in zip(achieved, law["designed"])), (achieved, law["designed"])
+    faults, _, _ = _plants(shipped, faults_only=True)
+    assert len(faults) == 7 and len(plants) == 7 + len(shipped["settings"]["airspeed_vertices"])
     rng = np.random.default_rng(2005)
-    for theta in rng.dirichlet(np.ones(len(plants)), size=200):
-        A = sum(t * (p.A + p.B @ K) for t, p in zip(theta, plants))
+    for theta in rng.dirichlet(np.ones(len(faults)), size=200):
+        A = sum(t * (p.A + p.B @ K) for t, p in zip(theta, faults))
         assert np.max(np.linalg.eigvals(A).real) < 0.0
     nu_std = lmi.h2_norm(plants[0], np.array(shipped["laws"]["standard"]["K"]), C1, D1)
     assert achieved[0] <= 1.1 * nu_std      # the price of reliability in the normal case: < 10 %
@@ -107,7 +112,7 @@ def test_standard_law_is_unstable_or_worse_at_some_fault(shipped):
 
 
 def test_common_law_achieves_its_bound_and_is_conservative(shipped):
-    plants, C1, D1 = _plants(shipped)
+    plants, C1, D1 = _plants(shipped, faults_only=True)
     law = shipped["laws"]["common"]
     achieved = [lmi.h2_norm(p, np.array(law["K"]), C1, D1) for p in plants]
     assert max(achieved) < law["designed"][0]
@@ -147,14 +152,32 @@ def test_the_reliable_law_is_stable_only_near_its_design_airspeed(shipped):
     77 m/s, and the normal aircraft linearized there is not stabilized by K_reliable (the
     sampled, delayed loop as the master flies it: measured -0.050 1/s at 65 m/s, +0.004 at 70,
     +0.585 at 75, a lateral mode in v, P_E, int e_lat, r, psi at 1.8 rad/s), while the standard
-    law holds to 75 m/s (-0.071) and lands there."""
+    law holds to 75 m/s (-0.071) in still air."""
     reliable, standard = (np.array(shipped["laws"][n]["K"]) for n in ("reliable", "standard"))
     s = h2.H2Settings()
+    rates = h2.airspeed_growth_rates(s, reliable, (65.0, 75.0))
+    assert rates[65.0] < -0.04
+    assert rates[75.0] > 0.4
+    assert h2.airspeed_growth_rates(s, standard, (75.0,))[75.0] < -0.05
 
-    def growth(V: float, K: np.ndarray) -> float:
-        plant = h2.augmented_vertices(s, h2.linear_vertices(s, V, (None,)))[0][0]
-        return lmi.delayed_growth_rate(plant, K, citation().bandwidth, 0.01, 2)
 
-    assert growth(65.0, reliable) < -0.04
-    assert growth(75.0, reliable) > 0.4
-    assert growth(75.0, standard) < -0.05
+def test_a_steady_updraft_destabilizes_the_lateral_mode(shipped):
+    """In a steady vertical wind the attitude turns the wind into the body axes (a bank phi
+    gives a sideslip of about W phi / V), which the still-air design model lacks: in eq. 16's
+    12 m/s updraft the reliable law's loop grows at +0.75 1/s at 70 m/s (+0.004 in still air),
+    and the standard law's already at 65 m/s (+1.57 1/s), which is why it departs in Fig. 7
+    (the microburst with lateral turbulence) and survives the symmetric microburst (nothing
+    excites the mode). Still air gives the still-air linearization to the last bit."""
+    reliable, standard = (np.array(shipped["laws"][n]["K"]) for n in ("reliable", "standard"))
+    s = h2.H2Settings()
+    assert h2.airspeed_growth_rates(s, reliable, (65.0,), -12.0)[65.0] < -0.04
+    assert h2.airspeed_growth_rates(s, reliable, (70.0,), -12.0)[70.0] > 0.5
+    assert h2.airspeed_growth_rates(s, standard, (65.0,), -12.0)[65.0] > 1.0
+    model = design_model(citation())
+    tp = trim_point(model, 600.0, 65.0)
+    still, zero_wind = linearize(model, tp, None, 1e-5), linearize(model, tp, None, 1e-5, 0.0)
+    assert np.array_equal(still.A, zero_wind.A)
+    updraft = linearize(model, tp, None, 1e-5, -12.0)
+    # P_E' = ... - w_ground phi: the ground-relative w includes the updraft's -12 m/s
+    k, j = STATE_NAMES.index("P_E"), STATE_NAMES.index("phi")
+    assert updraft.A[k, j] - still.A[k, j] == pytest.approx(12.0, rel=0.01)

@@ -68,6 +68,22 @@ class H2Settings:
     """The solver's gap and feasibility tolerance."""
     solver: str = "CLARABEL"
     """The cvxpy solver (CLARABEL; SCS the fallback when it fails)."""
+    airspeed_vertices: tuple[float, ...] = ()
+    """Airspeeds [m/s] at which the normal aircraft, in a steady updraft of ``updraft``, is a
+    further vertex of the reliable law's LMIs (not of Table 1's fault polytope); none in the
+    shipped design. The microburst's updraft can only be flown on the path by letting the
+    airspeed rise from 65 to about 81 m/s, where the shipped law's loop is unstable, and the
+    updraft itself destabilizes that lateral mode further. With a vertex at 80 m/s Clarabel
+    ends "almost solved" (still air) or fails (in the updraft) (docs/controllers.md, "The
+    microburst")."""
+    updraft: float = 12.0
+    """The steady updraft [m/s] of the airspeed vertices and of the growth-rate table's second
+    row set (about eq. 16's 12.19 m/s)."""
+    airspeed_bound_factor: float = 1.5
+    """nu of an airspeed vertex = this x the optimal (Riccati) H2 norm of that vertex alone: a
+    loose bound (the vertex is there for stability over the airspeed range, not its norm)."""
+    robustness_airspeeds: tuple[float, ...] = (60.0, 65.0, 70.0, 75.0, 80.0, 82.0, 85.0)
+    """Airspeeds [m/s] of the delayed-loop growth-rate check (``airspeed_growth_rates``)."""
     interior_points: int = 200
     """Random interior points of the polytope checked for stability."""
     seed: int = 28
@@ -96,6 +112,9 @@ class Design:
     C1: np.ndarray
     D1: np.ndarray
     fault_bounds: tuple[float, ...]
+    """nu_i of every vertex after the normal one: the six faults, then the airspeed vertices."""
+    airspeeds: tuple[float, ...] = ()
+    """The airspeed [m/s] of each vertex (the faults at ``airspeed``)."""
     laws: dict[str, LawResult] = field(default_factory=dict)
     interior_max_real: dict[str, float] = field(default_factory=dict)
     """Per law, the largest real part of the closed-loop eigenvalues over the interior points."""
@@ -120,12 +139,13 @@ def vertex_faults(ac: Aircraft) -> tuple[StuckSurface | None, ...]:
             StuckSurface("de_left", 0.0), StuckSurface("de_right", 0.0))
 
 
-def linear_vertices(settings: H2Settings, airspeed: float,
-                    faults: tuple[StuckSurface | None, ...]) -> tuple[Linearization, ...]:
-    """The plant linearized at each vertex's own trim."""
+def linear_vertices(settings: H2Settings, airspeed: float, faults: tuple[StuckSurface | None, ...],
+                    wind_down: float = 0.0) -> tuple[Linearization, ...]:
+    """The plant linearized at each vertex's own trim (in a steady vertical wind ``wind_down``
+    [m/s, down positive], ``h2_plant.linearize``)."""
     model = design_model(citation())
-    return tuple(linearize(model, trim_point(model, settings.altitude, airspeed, f), f, settings.relative_step)
-                 for f in faults)
+    return tuple(linearize(model, trim_point(model, settings.altitude, airspeed, f), f, settings.relative_step,
+                           wind_down) for f in faults)
 
 
 def _solve_scaled(law, plants, C1, D1, T, settings: H2Settings, *args):
@@ -173,7 +193,37 @@ def augmented_vertices(s: H2Settings, vertices: tuple[Linearization, ...]) -> tu
 def _record(d: Design, plants, name: str, K: np.ndarray, designed, report) -> None:
     achieved = tuple(lmi.h2_norm(p, K, d.C1, d.D1) for p in plants)
     d.laws[name] = LawResult(K, tuple(designed), achieved, report)
-    d.interior_max_real[name] = interior_max_real(plants, K, d.settings.interior_points, d.settings.seed)
+    faults = plants[:len(d.faults)]
+    d.interior_max_real[name] = interior_max_real(faults, K, d.settings.interior_points, d.settings.seed)
+
+
+def airspeed_bounds(s: H2Settings, extra: list[lmi.Plant], C1: np.ndarray, D1: np.ndarray) -> tuple[float, ...]:
+    """The bound nu of each airspeed vertex (``extra``, the normal aircraft at
+    ``s.airspeed_vertices``): ``s.airspeed_bound_factor`` x its own optimal H2 norm."""
+    return tuple(s.airspeed_bound_factor * lmi.standard_law(p, C1, D1)[1] for p in extra)
+
+
+def airspeed_growth_rates(s: H2Settings, K: np.ndarray, airspeeds: tuple[float, ...] | None = None,
+                          wind_down: float = 0.0) -> dict[float, float]:
+    """Growth rate [1/s] (``h2_lmi.delayed_growth_rate``: the master's 0.01 s steps, its two-step
+    coupling delay, the 13 rad/s servos) of the normal aircraft under ``K`` at each airspeed
+    (default ``s.robustness_airspeeds``) in a steady vertical wind ``wind_down`` [m/s, down
+    positive]; negative: stable."""
+    bandwidth = citation().bandwidth
+    rates = {}
+    for V in airspeeds or s.robustness_airspeeds:
+        plant = augmented_vertices(s, linear_vertices(s, V, (None,), wind_down))[0][0]
+        rates[V] = lmi.delayed_growth_rate(plant, K, bandwidth, 0.01, 2)
+    return rates
+
+
+def verified(name: str, law: LawResult) -> None:
+    """Raise ValueError unless every achieved norm of ``law`` (scipy's Lyapunov equation) is
+    finite and below its designed bound: the solver's answer checked independently."""
+    for k, (a, b) in enumerate(zip(law.achieved, law.designed)):
+        if b is not None and not a < b:
+            raise ValueError(f"design h2: {name} law, vertex {k}: achieved H2 norm {a:.4g} not below its bound "
+                             f"{b:.4g} (solver status {law.solver.status if law.solver else 'none'!r})")
 
 
 def design(settings: H2Settings | None = None, airspeed: float | None = None, reliable: bool = True) -> Design:
@@ -183,19 +233,24 @@ def design(settings: H2Settings | None = None, airspeed: float | None = None, re
     s = settings or H2Settings()
     V = approach_airspeed() if airspeed is None else airspeed
     faults = vertex_faults(citation())
-    vertices = linear_vertices(s, V, faults)
-    plants, C1, D1 = augmented_vertices(s, vertices)
+    vertices = linear_vertices(s, V, faults) + tuple(linear_vertices(s, Va, (None,), -s.updraft)[0]
+                                                      for Va in s.airspeed_vertices)
+    every, C1, D1 = augmented_vertices(s, vertices)
+    plants, extra = every[:len(faults)], every[len(faults):]
     K_std, nu_std = lmi.standard_law(plants[0], C1, D1)
     T = lmi.scaling(plants[0], K_std)
     K_com, nu_com, rep_com = _solve_scaled(lmi.common_law, plants, C1, D1, T, s)
     worst_common = max(lmi.h2_norm(p, K_com, C1, D1) for p in plants[1:])
-    bounds = tuple(s.fault_bound_factor * worst_common for _ in faults[1:])
-    d = Design(s, V, faults, vertices, C1, D1, bounds)
+    bounds = (tuple(s.fault_bound_factor * worst_common for _ in faults[1:])
+              + airspeed_bounds(s, extra, C1, D1))
+    d = Design(s, V, faults, vertices, C1, D1, bounds, (V,) * len(faults) + tuple(s.airspeed_vertices))
     if reliable:
-        K_rel, nu0, rep_rel = _solve_scaled(lmi.reliable_law, plants, C1, D1, T, s, bounds)
-        _record(d, plants, "reliable", K_rel, (nu0, *bounds), rep_rel)
-    _record(d, plants, "standard", K_std, (nu_std,) + (None,) * len(bounds), None)
-    _record(d, plants, "common", K_com, (nu_com,) * len(plants), rep_com)
+        K_rel, nu0, rep_rel = _solve_scaled(lmi.reliable_law, every, C1, D1, T, s, bounds)
+        _record(d, every, "reliable", K_rel, (nu0, *bounds), rep_rel)
+        verified("reliable", d.laws["reliable"])
+    _record(d, every, "standard", K_std, (nu_std,) + (None,) * len(bounds), None)
+    _record(d, every, "common", K_com, (nu_com,) * len(plants) + (None,) * len(extra), rep_com)
+    verified("common", d.laws["common"])
     return d
 
 

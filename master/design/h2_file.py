@@ -56,9 +56,11 @@ def design_text(d: Design) -> str:
                                   "u": list(SPLIT_SURFACES), "y": list(OUTPUT_NAMES),
                                   "w_a": list(REFERENCE_NAMES + DISTURBANCE_NAMES)}))
     parts.append(_table("weights", {"C1": d.C1, "D1": d.D1, "fault_bounds": list(d.fault_bounds)}))
-    for fault, v in zip(d.faults, d.vertices):
+    faults = d.faults + (None,) * (len(d.vertices) - len(d.faults))
+    for k, (fault, v, V) in enumerate(zip(faults, d.vertices, d.airspeeds)):
+        name = fault.label if fault else "normal" if k == 0 else f"normal@{V:g}"
         parts.append(_table("vertex", {
-            "name": fault.label if fault else "normal", "stuck_surface": fault.surface if fault else "",
+            "name": name, "airspeed": V, "stuck_surface": fault.surface if fault else "",
             "stuck_angle": fault.angle if fault else 0.0, "alpha": v.trim.alpha, "beta": v.trim.beta,
             "surfaces": list(v.trim.surfaces), "thrust": v.trim.thrust, "state": list(v.trim.state),
             "step_error": v.step_error, "A": v.A, "B": v.B, "G": v.G, "C": v.C, "B_thrust": v.B_thrust},

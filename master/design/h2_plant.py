@@ -152,10 +152,17 @@ def _jacobian(f, z0: np.ndarray, steps: np.ndarray) -> np.ndarray:
 
 
 def linearize(model: AirframeModel, tp: TrimPoint, stuck: StuckSurface | None,
-              relative_step: float) -> Linearization:
+              relative_step: float, wind_down: float = 0.0) -> Linearization:
     """The plant at trim ``tp`` by central differences (module docstring); the stuck surface's
     column of B is zero. ``relative_step``: the step of each variable relative to its scale
-    (V for velocities and wind, 1 rad for angles and rates, 100 m for P_E, 1 rad per surface)."""
+    (V for velocities and wind, 1 rad for angles and rates, 100 m for P_E, 1 rad per surface).
+    ``wind_down`` [m/s, NED down positive: an updraft is negative]: a steady vertical wind the
+    trim flies in (``tp`` is air-relative; the state is then the air-relative velocity plus the
+    wind): the attitude then turns the wind into the body axes, a sideslip of about
+    -wind_down phi / V per bank angle, which the still-air model does not have."""
+    base_wind = np.array([0.0, 0.0, wind_down])
+    x0 = list(tp.state)
+    x0[:3] = np.add(x0[:3], model.body_wind(tp.state, (*base_wind, 0.0, 0.0, 0.0))).tolist()
     V = tp.state[0] ** 2 + tp.state[1] ** 2 + tp.state[2] ** 2
     scale = {"u": V ** 0.5, "v": V ** 0.5, "w": V ** 0.5, "P_E": 100.0}
     R_bn = np.column_stack([model.body_wind(tp.state, (*e, 0.0, 0.0, 0.0)) for e in np.eye(3)])  # NED -> body
@@ -164,10 +171,10 @@ def linearize(model: AirframeModel, tp: TrimPoint, stuck: StuckSurface | None,
     n, m = len(STATE_NAMES), len(SPLIT_SURFACES)
 
     def f(z):
-        x = list(tp.state)
+        x = list(x0)
         for k, name in enumerate(STATE_NAMES):
             x[AIRFRAME_INDEX[name]] += z[k]
-        return _plant_outputs(model, x, z[n:n + m], z[-1], R_nb @ z[n + m:n + m + 3])
+        return _plant_outputs(model, x, z[n:n + m], z[-1], base_wind + R_nb @ z[n + m:n + m + 3])
 
     steps_of = np.array([scale.get(s, 1.0) for s in STATE_NAMES] + [1.0] * m + [V ** 0.5] * 3 + [tp.thrust])
     J = _jacobian(f, z0, relative_step * steps_of)

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 
-from .h2 import Design
+from .h2 import Design, airspeed_growth_rates
 
 PAPER_TABLE_1 = {
     "normal": ("12.0", "11.3", "10.8", "10.8", "16.1", "11.9"),
@@ -32,7 +32,8 @@ def _cell(x: float | None) -> str:
 def table_rows(d: Design) -> list[tuple[str, ...]]:
     """One row per vertex: name, then designed and achieved of each law of ``LAWS``."""
     rows = []
-    for k, name in enumerate(PAPER_TABLE_1):
+    names = list(PAPER_TABLE_1) + [f"normal at {V:g} m/s" for V in d.airspeeds[len(PAPER_TABLE_1):]]
+    for k, name in enumerate(names):
         cells = [name]
         for law in LAWS:
             r = d.laws[law]
@@ -47,8 +48,22 @@ def table_text(d: Design) -> str:
     check at the random interior points."""
     head = ("| vertex | reliable designed | reliable achieved | standard designed | standard achieved "
             "| common designed | common achieved | [Liao2005] (same columns) |\n|" + "---|" * 8 + "\n")
-    body = "".join("| " + " | ".join(row) + " | " + " / ".join(c or "-" for c in PAPER_TABLE_1[row[0]])
+    body = "".join("| " + " | ".join(row) + " | " + " / ".join(c or "-" for c in PAPER_TABLE_1.get(row[0], ()))
                    + " |\n" for row in table_rows(d))
     interior = ", ".join(f"{law} {d.interior_max_real[law]:.4f}" for law in LAWS)
     return (head + body + f"\nLargest closed-loop eigenvalue real part [rad/s] over {d.settings.interior_points} "
-            f"random interior points of the polytope: {interior}.\n")
+            f"random interior points of the polytope: {interior}.\n\n" + growth_text(d))
+
+
+def growth_text(d: Design) -> str:
+    """The normal aircraft's growth rate [1/s] per airspeed under each law, in still air and in
+    the design's updraft, with the master's delay and the servos (``h2.airspeed_growth_rates``),
+    as Markdown."""
+    speeds = d.settings.robustness_airspeeds
+    head = "| airspeed [m/s] | " + " | ".join(f"{V:g}" for V in speeds) + " |\n|" + "---|" * (len(speeds) + 1) + "\n"
+    rows = ""
+    for updraft in (0.0, d.settings.updraft):
+        rows += "".join(f"| {law}, updraft {updraft:g} m/s, growth rate [1/s] | " + " | ".join(
+            f"{g:+.3f}" for g in airspeed_growth_rates(d.settings, d.laws[law].K, None, -updraft).values())
+            + " |\n" for law in LAWS)
+    return head + rows
