@@ -181,3 +181,24 @@ def test_a_steady_updraft_destabilizes_the_lateral_mode(shipped):
     # P_E' = ... - w_ground phi: the ground-relative w includes the updraft's -12 m/s
     k, j = STATE_NAMES.index("P_E"), STATE_NAMES.index("phi")
     assert updraft.A[k, j] - still.A[k, j] == pytest.approx(12.0, rel=0.01)
+
+
+def test_the_air_relative_side_velocity_removes_the_updrafts_effect(shipped):
+    """The updraft's coupling enters through x_p's v, the body velocity over the ground: fed back
+    as the air-relative v (v - W cos(theta) phi on the linear model: the same gains on
+    transformed coordinates) the loop in the 12 m/s updraft grows as in still air
+    (docs/controllers.md, "The microburst"), while on the ground-relative v it does not."""
+    K = np.array(shipped["laws"]["reliable"]["K"])
+    s = h2.H2Settings()
+    na = len(lmi.AUGMENTED_NAMES)
+    iv, iphi = na + STATE_NAMES.index("v"), na + STATE_NAMES.index("phi")
+    bandwidth = citation().bandwidth
+    for V in (65.0, 75.0):
+        still = h2.airspeed_growth_rates(s, K, (V,))[V]
+        vertex = h2.linear_vertices(s, V, (None,), -12.0)[0]
+        plant = h2.augmented_vertices(s, (vertex,))[0][0]
+        T = np.eye(K.shape[1])
+        T[iv, iphi] = 12.0 * math.cos(vertex.trim.state[7])
+        assert lmi.delayed_growth_rate(plant, K @ T, bandwidth, 0.01, 2) == pytest.approx(still, abs=2e-3)
+        if V == 75.0:       # measured +1.272 against +0.585 in still air
+            assert lmi.delayed_growth_rate(plant, K, bandwidth, 0.01, 2) > still + 0.5
