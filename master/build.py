@@ -40,7 +40,7 @@ from pathlib import Path
 
 import ftfc_fmus
 
-from . import csv_kernel, kernel_build
+from . import kernel_build
 from .files import replaced_atomically
 from .kernel_build import KERNEL_FLAGS, KernelBuildError, compile_kernel  # noqa: F401 (the build's names)
 from .system import FMUS, FmuSpec, write_default_ssp
@@ -121,7 +121,7 @@ def source_hash(spec: FmuSpec, sources: SourceFiles | None = None) -> str:
     h = hashlib.sha256()
     h.update(pythonfmu.__version__.encode())
     h.update(sources.read(Path(__file__)))
-    h.update(sources.read(Path(kernel_build.__file__)))       # the compiler's flags
+    h.update(sources.read(Path(kernel_build.__file__)))       # how kernels are compiled
     h.update(repr(spec).encode())
     for f in _bundle_files(spec, sources):
         h.update(str(f.relative_to(FMUS_ROOT)).encode())
@@ -234,7 +234,7 @@ def build_project(out: Path = DEFAULT_OUT, force: bool = False, log=print, verbo
     them. Returns the default archive's path (None if an FMU is missing)."""
     out = Path(out)
     ssp = Path(ssp) if ssp is not None else default_ssp_path(out)
-    csv_kernel.ensure_built(log)
+    kernel_build.ensure_master_kernels(log)
     paths = build_all(out, force=force, log=log, verbose=verbose)
     missing = [p.name for p in paths if not p.is_file()]
     if missing:

@@ -5,28 +5,21 @@ Formatting the validation flight's 30001 rows of 153 values with numpy.savetxt's
 took 1.7 s of its 5.9 s; the C loop calls the function Python's ``%`` calls for each value
 (``PyOS_double_to_string``) without the Python objects, the same bytes
 (``tests/test_csv_kernel.py``) in 1.3 s. The module is not part of an FMU: the master compiles it with the
-kernels' compiler and flags (``ftfc.kernel_build.compile_kernel``) when the build check runs
-(``ensure_built``, once per source version and Python), into
-``$XDG_CACHE_HOME/ftfc/kernels/<source hash>/`` (default ``~/.cache``). Without a compiler,
+kernels' compiler and flags when the build check runs (``kernel_build.ensure_master_kernels``,
+once per source version and Python), into the user's cache
+(``$XDG_CACHE_HOME/ftfc/kernels/``, default ``~/.cache``; ``kernels.cached_module_path``). Without a compiler,
 or with ``FTFC_KERNELS=python``, results.csv is written by numpy.savetxt;
 ``FTFC_KERNELS=compiled`` makes a missing module an error.
 """
 
 from __future__ import annotations
 
-import hashlib
-import importlib.util
 import io
-import os
-import sysconfig
-import tempfile
 from pathlib import Path
 from types import ModuleType
 
 import numpy as np
 from ftfc_fmus.common import kernels
-
-from .kernel_build import KERNEL_FLAGS, KernelBuildError, compile_kernel
 
 SOURCE = Path(__file__).with_name("csv_text.c")
 """The C source of the ``csv_text`` extension module."""
@@ -34,47 +27,12 @@ _state: dict[str, ModuleType | str] = {}
 """The loaded module (key "module"), or why it is not available (a string), once per process."""
 
 
-def cache_folder() -> Path:
-    """The folder of this source version's compiled module (module text)."""
-    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
-    tag = hashlib.sha256(SOURCE.read_bytes() + " ".join(KERNEL_FLAGS).encode()).hexdigest()[:16]
-    return base / "ftfc" / "kernels" / f"csv_text-{tag}"
-
-
-def module_path() -> Path:
-    """The compiled module's path for this source and this Python."""
-    return cache_folder() / f"csv_text{sysconfig.get_config_var('EXT_SUFFIX') or '.so'}"
-
-
-def ensure_built(log=print) -> Path | None:
-    """Compile the module into the cache unless it is there; its path, or None (with one log
-    line) when it cannot be compiled. Two processes may race: each compiles into a folder
-    of its own and moves the module into place."""
-    target = module_path()
-    if target.is_file() or kernels.mode() == "python":
-        return target if target.is_file() else None
-    try:
-        target.parent.mkdir(parents=True, exist_ok=True)
-        with tempfile.TemporaryDirectory(dir=target.parent) as tmp:
-            os.replace(compile_kernel(SOURCE, Path(tmp)), target)
-    except (KernelBuildError, OSError) as exc:
-        log(f"{SOURCE.name}: {exc}: results.csv is written by numpy.savetxt")
-        return None
-    return target
-
-
 def _load() -> ModuleType | str:
     """The compiled module from the cache, or why it is not there."""
-    path = module_path()
+    path = kernels.cached_module_path(SOURCE)
     if not path.is_file():
         return f"{path}: not compiled (ftfc build compiles it)"
-    spec = importlib.util.spec_from_file_location("csv_text", path)
-    module = importlib.util.module_from_spec(spec)
-    try:
-        spec.loader.exec_module(module)
-    except ImportError as exc:
-        return f"{path}: does not load ({exc})"
-    return module
+    return kernels.load_module("csv_text", path)
 
 
 def row_formatter() -> ModuleType | None:

@@ -8,17 +8,15 @@ import os
 import shlex
 import subprocess
 import sysconfig
+import tempfile
 from pathlib import Path
 
 import ftfc_fmus
+from ftfc_fmus.common.kernels import KERNEL_FLAGS, cached_module_path
 
-FMUS_COMMON = Path(ftfc_fmus.__file__).resolve().parent / "common"
+FMUS_ROOT = Path(ftfc_fmus.__file__).resolve().parent
+FMUS_COMMON = FMUS_ROOT / "common"
 """The folder of ``kernel_glue.h``, the kernels' shared C helpers."""
-
-
-KERNEL_FLAGS = ("-O2", "-fPIC", "-shared", "-fno-fast-math", "-ffp-contract=off", "-fno-strict-aliasing")
-"""Compiler flags of the kernels: optimized, but no fast-math and no FMA contraction (so the
-C doubles are CPython's float results bit for bit); no -march=native (the FMU moves)."""
 
 
 class KernelBuildError(RuntimeError):
@@ -41,3 +39,32 @@ def compile_kernel(source: Path, dest_dir: Path, glue: Path | None = None) -> Pa
         first = (done.stderr.strip().splitlines() or ["no message"])[0]
         raise KernelBuildError(f"{source.name}: {compiler[0]} failed: {first}")
     return target
+
+
+def ensure_cached(source: Path, log=print) -> Path | None:
+    """Compile ``source`` into the user's cache (``kernels.cached_module_path``) unless it
+    is there; the module's path, or None (with one log line) when it does not compile. Two
+    processes may race: each compiles in a folder of its own and moves its module into place."""
+    target = cached_module_path(source)
+    if target.is_file():
+        return target
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryDirectory(dir=target.parent) as tmp:
+            os.replace(compile_kernel(source, Path(tmp)), target)
+    except (KernelBuildError, OSError) as exc:
+        log(f"{source.name}: {exc}: the master runs the Python code instead")
+        return None
+    return target
+
+
+def ensure_master_kernels(log=print) -> None:
+    """The modules the master process runs itself, compiled into the cache (the build check,
+    unless ``FTFC_KERNELS=python``): the CSV rows and ``kernels.CACHED_KERNELS``."""
+    from ftfc_fmus.common.kernels import CACHED_KERNELS, mode
+
+    if mode() == "python":
+        return
+    for source in (Path(__file__).with_name("csv_text.c"), *(FMUS_ROOT / k for k in CACHED_KERNELS)):
+        ensure_cached(source, log)
+

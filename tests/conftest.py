@@ -9,6 +9,15 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 
 
+def pytest_configure(config) -> None:
+    """The master's own compiled modules (the CSV rows, the identifier's kernel for offline
+    re-identification) compiled into the user's cache before any test imports the models, as
+    the build check of `ftfc run` does (none with FTFC_KERNELS=python or without a compiler)."""
+    from ftfc.kernel_build import ensure_master_kernels
+
+    ensure_master_kernels(log=lambda m: None)
+
+
 @pytest.fixture(scope="session")
 def fmu_dir() -> Path:
     """Folder with every built FMU (built if missing or out of date)."""

@@ -9,6 +9,7 @@ import sys
 import numpy as np
 import pytest
 from ftfc import csv_kernel
+from ftfc.kernel_build import ensure_cached
 
 needs_compiler = pytest.mark.skipif(shutil.which(os.environ.get("CC") or "cc") is None,
                                     reason="no C compiler (cc): the CSV rows are written by numpy.savetxt")
@@ -29,7 +30,7 @@ def _hard_values(seed: int = 7) -> np.ndarray:
 
 @needs_compiler
 def test_compiled_rows_equal_savetxt():
-    assert csv_kernel.ensure_built() is not None
+    assert ensure_cached(csv_kernel.SOURCE) is not None
     values = _hard_values()
     values = values[: len(values) // 7 * 7]
     time, block = values[::7].copy(), values.reshape(-1, 7)[:, 1:]
@@ -41,7 +42,7 @@ def test_compiled_rows_equal_savetxt():
 
 @needs_compiler
 def test_compiled_rows_of_a_strided_or_integer_block():
-    csv_kernel.ensure_built()
+    ensure_cached(csv_kernel.SOURCE)
     block = np.arange(60, dtype=np.int64).reshape(6, 10)[:, ::2]
     time = np.linspace(0.0, 0.05, 6)
     assert csv_kernel.csv_rows(time, block) == csv_kernel._savetxt_rows(time, block.astype(float))

@@ -410,11 +410,18 @@ def test_fmu_survives_zero_inputs_at_the_first_step(identifier_fmu):
     s.close()
 
 
-def test_fmu_equals_the_model_module(identifier_fmu):
+@pytest.mark.parametrize("compiled", [False, True])
+def test_fmu_equals_the_model_module(identifier_fmu, compiled):
+    """The FMU and offline ``identify`` step alike: both in Python, or both in the compiled
+    kernel (the FMU's bundled module, offline the build check's cached one)."""
+    from ftfc_fmus.identifier import compiled as kernel
+
+    if compiled and (isinstance(kernel.KERNEL, str) or "identifier_kernel" not in _bundled_kernels(identifier_fmu)):
+        pytest.skip("the identifier kernel is not compiled here (no compiler): the Python path only")
     flight = data.hardover(noisy=True)
     n = 4700
-    ref = identify(flight["time"][:n], {k: flight[k][:n] for k in IDENTIFIER_INPUTS}, **CAL)
-    s = Slave(identifier_fmu, parameters={**CAL, "compiled": False})   # the compiled path: test_compiled_identifier.py
+    ref = identify(flight["time"][:n], {k: flight[k][:n] for k in IDENTIFIER_INPUTS}, **CAL, compiled=compiled)
+    s = Slave(identifier_fmu, parameters={**CAL, "compiled": compiled})
     names = ("Cl_da", "CX_a2", "mavg_N", "acorr_L", "var_Y", "threshold_N", "innov_M", "resets_L",
              "fault_detected")
     got = {name: [s.get(name)] for name in names}
@@ -488,3 +495,13 @@ def test_fmu_rejects_bad_parameters_with_a_message(identifier_fmu, name, value):
         fmu.enterInitializationMode()
     fmu.freeInstance()  # while cb (and its logger) is still alive
     assert f"{name} = {value}" in " ".join(messages)
+
+
+def _bundled_kernels(fmu) -> list[str]:
+    """The compiled kernels an FMU was built with (its build record)."""
+    import json
+    import zipfile
+
+    with zipfile.ZipFile(fmu) as zf:
+        return json.loads(zf.read("resources/ftfc_build.json"))["kernels"]
+

@@ -18,7 +18,9 @@ from __future__ import annotations
 
 import hashlib
 import importlib
+import importlib.util
 import os
+import sysconfig
 from pathlib import Path
 from types import ModuleType
 
@@ -26,6 +28,12 @@ ENVIRONMENT_VARIABLE = "FTFC_KERNELS"
 """python: the pure-Python models everywhere; auto (default): compiled where available;
 compiled: compiled where the model has a kernel, an error when it is unavailable."""
 MODES = ("auto", "python", "compiled")
+KERNEL_FLAGS = ("-O2", "-fPIC", "-shared", "-fno-fast-math", "-ffp-contract=off", "-fno-strict-aliasing")
+"""Compiler flags of the kernels: optimized, but no fast-math and no FMA contraction (so the
+C doubles are CPython's float results bit for bit); no -march=native (the FMU moves)."""
+CACHED_KERNELS = ("identifier/identifier_kernel.c",)
+"""The model kernels the master process runs itself (offline re-identification, under
+``ftfc_fmus``), compiled by the build check into the user's cache (``cached_module_path``)."""
 PARAMETER = "compiled"
 """The FMU parameter (Boolean, default true) that selects the compiled kernel of one instance."""
 PARAMETER_TEXT = (f"run the compiled kernel bundled in the FMU where it implements the configuration "
@@ -47,11 +55,46 @@ def mode() -> str:
 def import_kernel(package: str, name: str) -> ModuleType | str:
     """The compiled module ``package.name``, or why it does not import. Called when the
     model's module is imported (not per instance): an FMU's package is imported from the
-    folder its first instance was extracted to, which the importer may delete later."""
+    folder its first instance was extracted to, which the importer may delete later. Where
+    the package has no built module (the installed ``ftfc_fmus`` of the master process),
+    the one the build check compiled into the cache is loaded (``cached_module_path``)."""
     try:
         return importlib.import_module(f".{name}", package)
     except ImportError as exc:
-        return f"{package}.{name}: compiled kernel not available ({exc})"
+        missing = f"{package}.{name}: compiled kernel not available ({exc})"
+    if package.partition(".")[0] != "ftfc_fmus":      # an FMU's bundle: only what it was built with
+        return missing
+    source = Path(importlib.import_module(package).__file__).parent / f"{name}.c"
+    path = cached_module_path(source) if source.is_file() else None
+    if path is None or not path.is_file():
+        return missing
+    return load_module(f"{package}.{name}", path)
+
+
+def cache_root() -> Path:
+    """The user's cache of compiled modules: ``$XDG_CACHE_HOME/ftfc/kernels`` (default
+    ``~/.cache``)."""
+    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "ftfc" / "kernels"
+
+
+def cached_module_path(source: Path, glue: Path | None = None) -> Path:
+    """Where the build check keeps the module compiled from C ``source`` (with kernel_glue.h
+    and ``KERNEL_FLAGS``; a folder per version of the three, and this Python's suffix)."""
+    glue = glue or Path(__file__).with_name("kernel_glue.h")
+    digest = hashlib.sha256(source.read_bytes() + glue.read_bytes() + " ".join(KERNEL_FLAGS).encode())
+    suffix = sysconfig.get_config_var("EXT_SUFFIX") or ".so"
+    return cache_root() / f"{source.stem}-{digest.hexdigest()[:16]}" / f"{source.stem}{suffix}"
+
+
+def load_module(name: str, path: Path) -> ModuleType | str:
+    """The extension module at ``path`` imported as ``name``, or why it does not load."""
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    try:
+        spec.loader.exec_module(module)
+    except ImportError as exc:
+        return f"{path}: does not load ({exc})"
+    return module
 
 
 def select_kernel(kernel: ModuleType | str, enabled: bool = True) -> ModuleType | None:

@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from ..common.contract import CHANNELS, CONNECTIONS, IDENTIFIER_INPUTS
+from .compiled import identifier_model, runs_compiled
 from .model import REAL_OUTPUTS, IdentifierModel
 from .reconstruction import air_density, measurements
 
@@ -59,12 +60,16 @@ def identify(time: np.ndarray, inputs: Mapping[str, np.ndarray], **settings: Any
     Returns a dict of arrays of the length of ``time``: ``time``, every Real output of the
     FMU (31 estimates, innov/metric/threshold/acorr/mavg/var per channel), ``resets_<C>``
     (int), ``fault_detected`` (bool) and ``updates`` (int), in the FMU's time convention
-    (module docstring). ``settings`` are the FMU parameters by name.
+    (module docstring). ``settings`` are the FMU parameters by name (``compiled`` false: the
+    Python model even where the compiled kernel is available).
     """
     t = np.asarray(time, dtype=float)
     n = len(t)
-    model = IdentifierModel(**settings)
+    compiled = bool(settings.pop("compiled", True))    # the FMU's parameter: the compiled kernel where available
+    model = identifier_model(IdentifierModel(**settings), compiled)
     cols = [np.asarray(inputs[name], dtype=float) for name in IDENTIFIER_INPUTS]
+    if runs_compiled(model):
+        return _identify_by_signals(t, cols, model)
     d = model.deflection_delay
     if d:   # as the FMU: the deflections of d steps earlier (the first sample's at the start)
         cols[-3:] = [np.concatenate((np.full(min(d, n), c[0]), c[:max(n - d, 0)])) if n else c
@@ -85,6 +90,34 @@ def identify(time: np.ndarray, inputs: Mapping[str, np.ndarray], **settings: Any
         updates[k] = model.updates
         if valid[k]:
             model.step(float(t[k]), M[k], qbar[k])
+    return _identified(t, reals, resets, fault, updates)
+
+
+def _identify_by_signals(t: np.ndarray, cols: list[np.ndarray], model: IdentifierModel) -> dict[str, np.ndarray]:
+    """:func:`identify` through the model's ``step_signals`` sample by sample, as the FMU
+    steps it: the path of the compiled kernel (``compiled.identifier_model``), which takes
+    the raw signals (its results equal the Python model's to the kernel's stated bound,
+    docs/architecture.md). ``step_signals`` applies the deflection delay and skips the
+    samples :func:`identify` masks."""
+    n = len(t)
+    reals = np.empty((n, len(REAL_OUTPUTS)))
+    resets = np.empty((n, len(CHANNELS)), dtype=int)
+    fault = np.empty(n, dtype=bool)
+    updates = np.empty(n, dtype=int)
+    rows = np.column_stack(cols).tolist() if n else []
+    step = model.step_signals
+    for k, (tk, row) in enumerate(zip(t.tolist(), rows)):
+        reals[k] = model._out
+        resets[k] = model.resets
+        fault[k] = model.fault_detected
+        updates[k] = model.updates
+        step(tk, *row)
+    return _identified(t, reals, resets, fault, updates)
+
+
+def _identified(t: np.ndarray, reals: np.ndarray, resets: np.ndarray, fault: np.ndarray,
+                updates: np.ndarray) -> dict[str, np.ndarray]:
+    """The result dict of :func:`identify` from its per-sample arrays."""
     out: dict[str, np.ndarray] = {"time": t}
     out.update({name: reals[:, i] for i, name in enumerate(REAL_OUTPUTS)})
     out.update({f"resets_{c}": resets[:, i] for i, c in enumerate(CHANNELS)})
