@@ -60,12 +60,14 @@ def identify(time: np.ndarray, inputs: Mapping[str, np.ndarray], **settings: Any
     Returns a dict of arrays of the length of ``time``: ``time``, every Real output of the
     FMU (31 estimates, innov/metric/threshold/acorr/mavg/var per channel), ``resets_<C>``
     (int), ``fault_detected`` (bool) and ``updates`` (int), in the FMU's time convention
-    (module docstring). ``settings`` are the FMU parameters by name (``compiled`` false: the
-    Python model even where the compiled kernel is available).
+    (module docstring). ``settings`` are the FMU parameters by name, and ``compiled`` (default
+    false: the Python model, the same numbers on every machine; true: the identifier's
+    compiled kernel where the build check cached it, as the FMU steps it, several times faster
+    but then the numbers depend on whether the process finds the cached module).
     """
     t = np.asarray(time, dtype=float)
     n = len(t)
-    compiled = bool(settings.pop("compiled", True))    # the FMU's parameter: the compiled kernel where available
+    compiled = bool(settings.pop("compiled", False))   # opt-in: the compiled kernel where the cache has it
     model = identifier_model(IdentifierModel(**settings), compiled)
     cols = [np.asarray(inputs[name], dtype=float) for name in IDENTIFIER_INPUTS]
     if runs_compiled(model):
