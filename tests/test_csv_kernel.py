@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from ftfc import csv_kernel
 from ftfc.kernel_build import ensure_cached
+from ftfc_fmus.common import kernels
 
 needs_compiler = pytest.mark.skipif(shutil.which(os.environ.get("CC") or "cc") is None,
                                     reason="no C compiler (cc): the CSV rows are written by numpy.savetxt")
@@ -30,12 +31,13 @@ def _hard_values(seed: int = 7) -> np.ndarray:
 
 @needs_compiler
 def test_compiled_rows_equal_savetxt():
-    assert ensure_cached(csv_kernel.SOURCE) is not None
+    path = ensure_cached(csv_kernel.SOURCE)
+    assert path is not None
     values = _hard_values()
     values = values[: len(values) // 7 * 7]
     time, block = values[::7].copy(), values.reshape(-1, 7)[:, 1:]
-    module = csv_kernel.row_formatter()
-    assert module is not None
+    module = kernels.load_module("csv_text", path)      # the C module itself, whatever FTFC_KERNELS says
+    assert not isinstance(module, str), module
     text = module.format_rows(np.ascontiguousarray(time), np.ascontiguousarray(block))
     assert text == csv_kernel._savetxt_rows(time, block)
 
