@@ -152,13 +152,24 @@ def add_bytecode(fmu: Path) -> None:
             zf.writestr(pyc, hash_checked_pyc(zf.read(name), name))
 
 
+def _build_info(fmu: Path) -> dict:
+    """The build record inside a built FMU (``BUILD_INFO``)."""
+    with zipfile.ZipFile(fmu) as zf:
+        return json.loads(zf.read(BUILD_INFO))
+
+
 def stored_hash(fmu: Path) -> str | None:
     """The source hash recorded inside a built FMU, or None."""
     try:
-        with zipfile.ZipFile(fmu) as zf:
-            return json.loads(zf.read(BUILD_INFO))["source_hash"]
+        return _build_info(fmu)["source_hash"]
     except (OSError, KeyError, zipfile.BadZipFile, ValueError):
         return None
+
+
+def bundled_kernels(fmu: Path) -> list[str]:
+    """The compiled kernels a built FMU carries (its build record; [] when it was built
+    without a compiler)."""
+    return _build_info(fmu)["kernels"]
 
 
 def build_fmu(spec: FmuSpec, out: Path, log=print) -> Path:

@@ -9,6 +9,7 @@ import random
 from pathlib import Path
 
 import pytest
+from ftfc.build import bundled_kernels
 from ftfc_fmus.common import kernels
 from ftfc_fmus.common.aircraft import citation
 from ftfc_fmus.controller import compiled
@@ -131,20 +132,12 @@ def test_controller_kernel_bad_input(controller_kernel):
         controller_kernel.step(params, law, object(), 0.0, 0.01)
 
 
-def _bundled_kernels(fmu: Path) -> list[str]:
-    import json
-    import zipfile
-
-    with zipfile.ZipFile(fmu) as zf:
-        return json.loads(zf.read("resources/ftfc_build.json"))["kernels"]
-
-
 @pytest.mark.parametrize("law", ["PI", "ANDI"])
 def test_the_controller_and_actuator_fmus_fly_the_same_flight_both_ways(fmu_dir, monkeypatch, law):
     from ftfc.run import run_scenario
 
     for fmu, kernel in ((f"Controller{law}.fmu", "controller_kernel"), ("Actuators.fmu", "actuators_kernel")):
-        if kernel not in _bundled_kernels(fmu_dir / fmu):
+        if kernel not in bundled_kernels(fmu_dir / fmu):
             pytest.skip(f"{fmu} was built without {kernel} (no compiler at build time)")
     runs = {}
     for mode in ("python", "compiled"):

@@ -20,6 +20,7 @@ from pathlib import Path
 import identifier_data as data
 import numpy as np
 import pytest
+from ftfc.build import bundled_kernels
 from ftfc_fmus.common import kernels
 from ftfc_fmus.common.contract import CHANNELS, ESTIMATES, IDENTIFIER_INPUTS
 from ftfc_fmus.identifier import compiled
@@ -385,19 +386,16 @@ except Exception:
 
 
 def test_without_a_compiler_the_identifier_fmu_flies_in_python_and_says_why(tmp_path, monkeypatch):
-    import json
     import os
     import subprocess
     import sys
-    import zipfile
 
     from ftfc.build import build_fmu
     from ftfc.system import FMUS
 
     monkeypatch.setenv("CC", str(tmp_path / "no-such-compiler"))
     fmu = build_fmu(next(s for s in FMUS if s.identifier == "Identifier"), tmp_path, log=lambda message: None)
-    with zipfile.ZipFile(fmu) as zf:
-        assert json.loads(zf.read("resources/ftfc_build.json"))["kernels"] == []
+    assert bundled_kernels(fmu) == []
 
     def step(mode: str) -> str:
         env = {**os.environ, kernels.ENVIRONMENT_VARIABLE: mode}

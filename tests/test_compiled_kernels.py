@@ -7,13 +7,12 @@ model's results bit for bit; the FMU-level tests fly the built FMUs both ways.
 
 from __future__ import annotations
 
-import json
 import math
 import random
-import zipfile
 from pathlib import Path
 
 import pytest
+from ftfc.build import bundled_kernels
 from ftfc_fmus.airframe import compiled
 from ftfc_fmus.airframe.damage import Damage, damaged_aircraft
 from ftfc_fmus.airframe.ground_effect import GroundEffect
@@ -150,15 +149,10 @@ def test_the_kernel_switch(monkeypatch):
         kernels.mode()
 
 
-def _bundled_kernels(fmu: Path) -> list[str]:
-    with zipfile.ZipFile(fmu) as zf:
-        return json.loads(zf.read("resources/ftfc_build.json"))["kernels"]
-
-
 def test_the_fmus_fly_the_same_flight_both_ways(fmu_dir, monkeypatch):
     from ftfc.run import run_scenario
 
-    if "airframe_kernel" not in _bundled_kernels(fmu_dir / "Airframe.fmu"):
+    if "airframe_kernel" not in bundled_kernels(fmu_dir / "Airframe.fmu"):
         pytest.skip("Airframe.fmu was built without its kernel (no compiler at build time)")
     runs = {}
     for mode in ("python", "compiled"):
@@ -207,7 +201,7 @@ def test_without_a_compiler_the_fmu_is_built_without_its_kernel_and_flies_in_pyt
     monkeypatch.setenv("CC", str(missing))
     said: list[str] = []
     fmu = build_fmu(spec, tmp_path, log=said.append)
-    assert _bundled_kernels(fmu) == []
+    assert bundled_kernels(fmu) == []
     assert said == [f"airframe_kernel.c: compiler {missing} not found ([Errno 2] No such file or directory: "
                     f"'{missing}'): the FMU runs the pure-Python model"]
     flown = _fly_in_a_new_process(fmu, "auto")

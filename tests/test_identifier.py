@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from fmpy.util import write_csv
 from fmu_helpers import Slave
+from ftfc.build import bundled_kernels
 from ftfc.results import read_results
 from ftfc_fmus.airframe.model import AirframeModel
 from ftfc_fmus.common.aircraft import citation
@@ -416,7 +417,7 @@ def test_fmu_equals_the_model_module(identifier_fmu, compiled):
     kernel (the FMU's bundled module, offline the build check's cached one)."""
     from ftfc_fmus.identifier import compiled as kernel
 
-    if compiled and (isinstance(kernel.KERNEL, str) or "identifier_kernel" not in _bundled_kernels(identifier_fmu)):
+    if compiled and (isinstance(kernel.KERNEL, str) or "identifier_kernel" not in bundled_kernels(identifier_fmu)):
         pytest.skip("the identifier kernel is not compiled here (no compiler): the Python path only")
     flight = data.hardover(noisy=True)
     n = 4700
@@ -495,13 +496,3 @@ def test_fmu_rejects_bad_parameters_with_a_message(identifier_fmu, name, value):
         fmu.enterInitializationMode()
     fmu.freeInstance()  # while cb (and its logger) is still alive
     assert f"{name} = {value}" in " ".join(messages)
-
-
-def _bundled_kernels(fmu) -> list[str]:
-    """The compiled kernels an FMU was built with (its build record)."""
-    import json
-    import zipfile
-
-    with zipfile.ZipFile(fmu) as zf:
-        return json.loads(zf.read("resources/ftfc_build.json"))["kernels"]
-
