@@ -22,7 +22,7 @@ index 0 holds the initial outputs (the priors).
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
@@ -81,6 +81,33 @@ def identify(time: np.ndarray, inputs: Mapping[str, np.ndarray], **settings: Any
     safe = [np.where(valid, c, 1.0) for c in cols]
     M = measurements(*safe, model.constants)
     qbar = (0.5 * air_density(safe[12]) * safe[0] * safe[0]).tolist()      # as step_signals
+
+    def step(k: int) -> None:
+        if valid[k]:
+            model.step(float(t[k]), M[k], qbar[k])
+    return _record_run(t, model, step)
+
+
+def _identify_by_signals(t: np.ndarray, cols: list[np.ndarray], model: IdentifierModel) -> dict[str, np.ndarray]:
+    """:func:`identify` through the model's ``step_signals`` sample by sample, as the FMU
+    steps it: the path of the compiled kernel (``compiled.identifier_model``), which takes
+    the raw signals (its results equal the Python model's to the kernel's stated bound,
+    docs/architecture.md). ``step_signals`` applies the deflection delay and skips the
+    samples :func:`identify` masks."""
+    times = t.tolist()
+    rows = np.column_stack(cols).tolist() if len(t) else []
+    signals = model.step_signals
+
+    def step(k: int) -> None:
+        signals(times[k], *rows[k])
+    return _record_run(t, model, step)
+
+
+def _record_run(t: np.ndarray, model: IdentifierModel, step: Callable[[int], None]) -> dict[str, np.ndarray]:
+    """The result dict of :func:`identify`: at each sample k the model's outputs, resets,
+    fault flag and update count before its update (the FMU's time convention), then
+    ``step(k)``."""
+    n = len(t)
     reals = np.empty((n, len(REAL_OUTPUTS)))
     resets = np.empty((n, len(CHANNELS)), dtype=int)
     fault = np.empty(n, dtype=bool)
@@ -90,36 +117,7 @@ def identify(time: np.ndarray, inputs: Mapping[str, np.ndarray], **settings: Any
         resets[k] = model.resets
         fault[k] = model.fault_detected
         updates[k] = model.updates
-        if valid[k]:
-            model.step(float(t[k]), M[k], qbar[k])
-    return _identified(t, reals, resets, fault, updates)
-
-
-def _identify_by_signals(t: np.ndarray, cols: list[np.ndarray], model: IdentifierModel) -> dict[str, np.ndarray]:
-    """:func:`identify` through the model's ``step_signals`` sample by sample, as the FMU
-    steps it: the path of the compiled kernel (``compiled.identifier_model``), which takes
-    the raw signals (its results equal the Python model's to the kernel's stated bound,
-    docs/architecture.md). ``step_signals`` applies the deflection delay and skips the
-    samples :func:`identify` masks."""
-    n = len(t)
-    reals = np.empty((n, len(REAL_OUTPUTS)))
-    resets = np.empty((n, len(CHANNELS)), dtype=int)
-    fault = np.empty(n, dtype=bool)
-    updates = np.empty(n, dtype=int)
-    rows = np.column_stack(cols).tolist() if n else []
-    step = model.step_signals
-    for k, (tk, row) in enumerate(zip(t.tolist(), rows)):
-        reals[k] = model._out
-        resets[k] = model.resets
-        fault[k] = model.fault_detected
-        updates[k] = model.updates
-        step(tk, *row)
-    return _identified(t, reals, resets, fault, updates)
-
-
-def _identified(t: np.ndarray, reals: np.ndarray, resets: np.ndarray, fault: np.ndarray,
-                updates: np.ndarray) -> dict[str, np.ndarray]:
-    """The result dict of :func:`identify` from its per-sample arrays."""
+        step(k)
     out: dict[str, np.ndarray] = {"time": t}
     out.update({name: reals[:, i] for i, name in enumerate(REAL_OUTPUTS)})
     out.update({f"resets_{c}": resets[:, i] for i, c in enumerate(CHANNELS)})
