@@ -12,7 +12,7 @@ import tempfile
 from pathlib import Path
 
 import ftfc_fmus
-from ftfc_fmus.common.kernels import KERNEL_FLAGS, cached_module_path
+from ftfc_fmus.common.kernels import CACHED_KERNELS, KERNEL_FLAGS, cached_module_path, mode
 
 FMUS_ROOT = Path(ftfc_fmus.__file__).resolve().parent
 FMUS_COMMON = FMUS_ROOT / "common"
@@ -61,8 +61,6 @@ def ensure_cached(source: Path, log=print) -> Path | None:
 def ensure_master_kernels(log=print) -> None:
     """The modules the master process runs itself, compiled into the cache (the build check,
     unless ``FTFC_KERNELS=python``): the CSV rows and ``kernels.CACHED_KERNELS``."""
-    from ftfc_fmus.common.kernels import CACHED_KERNELS, mode
-
     if mode() == "python":
         return
     for source in (Path(__file__).with_name("csv_text.c"), *(FMUS_ROOT / k for k in CACHED_KERNELS)):
