@@ -1,20 +1,23 @@
 """results.csv's row text in C (``csv_text.c``), compiled once per machine into the user's
 cache folder, with ``numpy.savetxt`` (the same bytes) as the fallback.
 
-Formatting the validation flight's 30001 rows of 153 values with numpy.savetxt's ``%.17g``
-took 1.7 s of its 5.9 s; the C loop calls the function Python's ``%`` calls for each value
-(``PyOS_double_to_string``) without the Python objects, the same bytes
-(``tests/test_csv_kernel.py``) in 1.3 s. The module is not part of an FMU: the master compiles it with the
-kernels' compiler and flags when the build check runs (``kernel_build.ensure_master_kernels``,
-once per source version and Python), into the user's cache
-(``$XDG_CACHE_HOME/ftfc/kernels/``, default ``~/.cache``; ``kernels.cached_module_path``). Without a compiler,
-or with ``FTFC_KERNELS=python``, results.csv is written by numpy.savetxt;
-``FTFC_KERNELS=compiled`` makes a missing module an error.
+Formatting the validation flight's 30001 rows of 153 values with numpy.savetxt's ``%.17g`` took
+1.7 s of its 5.9 s; the C loop formats each value with the C library's ``%.17g`` (correctly
+rounded as Python's, the same bytes: ``tests/test_csv_kernel.py``) without the Python objects
+and without the GIL, the rows split over the process's cores (:func:`formatting_threads`): 1.3
+s on one core, the digit generation being the whole cost. The module is not part of an FMU: the
+master compiles it with the kernels' compiler and flags when the build check runs
+(``kernel_build.ensure_master_kernels``, once per source version and Python), into the user's
+cache (``$XDG_CACHE_HOME/ftfc/kernels/``, default ``~/.cache``;
+``kernels.cached_module_path``). Without a compiler, or with ``FTFC_KERNELS=python``,
+results.csv is written by numpy.savetxt; ``FTFC_KERNELS=compiled`` makes a missing module an
+error.
 """
 
 from __future__ import annotations
 
 import io
+import os
 from pathlib import Path
 from types import ModuleType
 
@@ -49,13 +52,22 @@ def row_formatter() -> ModuleType | None:
     return found
 
 
+def formatting_threads() -> int:
+    """Threads asked of the C formatting: the cores this process may run on (``csv_text.c``
+    caps them at its ``MAX_THREADS``). The file is written when the flight has ended, so the
+    other cores are idle unless other processes use them."""
+    if hasattr(os, "sched_getaffinity"):
+        return max(1, len(os.sched_getaffinity(0)))
+    return os.cpu_count() or 1
+
+
 def csv_rows(time: np.ndarray, block: np.ndarray) -> bytes:
     """The text of results.csv's rows ``time[i], block[i, :]`` (``%.17g``, comma-separated)."""
     time = np.ascontiguousarray(time, dtype=np.float64)
     block = np.ascontiguousarray(block, dtype=np.float64).reshape(len(time), -1)
     module = row_formatter()
     if module is not None:
-        return module.format_rows(time, block)
+        return module.format_rows(time, block, formatting_threads())
     return _savetxt_rows(time, block)
 
 

@@ -1,25 +1,76 @@
-/* The text of results.csv's rows in C (ftfc.csv_kernel): each value by the function Python's
- * "%.17g" % x calls, PyOS_double_to_string(x, 'g', 17, 0, NULL) (correctly rounded, "nan"
- * and "inf" as Python writes them), without a Python object per value (about 1.35 times
- * numpy.savetxt's speed; the digit generation itself is the rest). tests/test_csv_kernel.py
- * checks the bytes against numpy.savetxt's. */
+/* The text of results.csv's rows in C (ftfc.csv_kernel): each value as C's "%.17g" (correctly
+ * rounded by the C library, ties to even, as Python's "%.17g" % x; NaN of either sign as
+ * "nan", as Python writes it), without a Python object per value and with the GIL released,
+ * the rows split over up to `threads` threads (the digit generation, about 270 ns a value,
+ * is the whole cost). tests/test_csv_kernel.py checks the bytes against numpy.savetxt's,
+ * the reference and the fallback, including the values whose 18th digit is an exact tie. */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 #include <math.h>
+#include <pthread.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #define VALUE_CHARS 32 /* "%.17g" needs at most 24 characters ("-2.2250738585072014e-308") */
+#define MAX_THREADS 8
 
 static char *put_value(char *p, double x)
 {
-    char *text = PyOS_double_to_string(x, 'g', 17, 0, NULL);
-    if (text == NULL)
-        return NULL;
-    size_t n = strlen(text);
-    memcpy(p, text, n);
-    PyMem_Free(text);
-    return p + n;
+    if (isnan(x)) {
+        memcpy(p, "nan", 3);
+        return p + 3;
+    }
+    return p + snprintf(p, VALUE_CHARS, "%.17g", x);
+}
+
+/* One thread's share: rows [first, last) written into its own buffer. */
+typedef struct {
+    const double *t, *b;
+    Py_ssize_t first, last, cols;
+    char *text;
+    size_t length;
+} RowRange;
+
+static void *format_range(void *arg)
+{
+    RowRange *r = (RowRange *)arg;
+    char *p = r->text;
+    for (Py_ssize_t i = r->first; i < r->last; i++) {
+        p = put_value(p, r->t[i]);
+        const double *row = r->b + i * r->cols;
+        for (Py_ssize_t j = 0; j < r->cols; j++) {
+            *p++ = ',';
+            p = put_value(p, row[j]);
+        }
+        *p++ = '\n';
+    }
+    r->length = (size_t)(p - r->text);
+    return NULL;
+}
+
+/* Format every range (the first in this thread, the others in threads of their own; a range
+ * whose thread does not start is formatted here). 0, or -1 when a buffer is not allocated. */
+static int format_ranges(RowRange *ranges, int n)
+{
+    pthread_t ids[MAX_THREADS];
+    int started[MAX_THREADS] = {0};
+    for (int k = 0; k < n; k++)
+        if ((ranges[k].text = malloc((size_t)(ranges[k].last - ranges[k].first) * (ranges[k].cols + 1) * (VALUE_CHARS + 1) + 1)) == NULL) {
+            for (int m = 0; m < k; m++)
+                free(ranges[m].text);
+            return -1;
+        }
+    for (int k = 1; k < n; k++)
+        started[k] = pthread_create(&ids[k], NULL, format_range, &ranges[k]) == 0;
+    format_range(&ranges[0]);
+    for (int k = 1; k < n; k++) {
+        if (started[k])
+            pthread_join(ids[k], NULL);
+        else
+            format_range(&ranges[k]);
+    }
+    return 0;
 }
 
 static int get_doubles(PyObject *obj, Py_buffer *view, int ndim, const char *what)
@@ -34,15 +85,18 @@ static int get_doubles(PyObject *obj, Py_buffer *view, int ndim, const char *wha
     return 0;
 }
 
-/* format_rows(time, block) -> bytes: row i is time[i], then block[i, :], comma-separated,
- * each row ending in "\n". */
+/* format_rows(time, block[, threads]) -> bytes: row i is time[i], then block[i, :],
+ * comma-separated, each row ending in "\n"; the rows split over `threads` threads (default 1). */
 static PyObject *format_rows(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     Py_buffer tv, bv;
-    if (nargs != 2) {
-        PyErr_SetString(PyExc_TypeError, "format_rows(time, block) takes 2 arguments");
+    if (nargs != 2 && nargs != 3) {
+        PyErr_SetString(PyExc_TypeError, "format_rows(time, block[, threads]) takes 2 or 3 arguments");
         return NULL;
     }
+    int threads = 1;
+    if (nargs == 3 && ((threads = (int)PyLong_AsLong(args[2])) == -1 && PyErr_Occurred()))
+        return NULL;
     if (get_doubles(args[0], &tv, 1, "time") < 0)
         return NULL;
     if (get_doubles(args[1], &bv, 2, "block") < 0) {
@@ -55,24 +109,33 @@ static PyObject *format_rows(PyObject *self, PyObject *const *args, Py_ssize_t n
         PyErr_SetString(PyExc_ValueError, "format_rows: time and block have different row counts");
         goto done;
     }
-    out = PyBytes_FromStringAndSize(NULL, rows * (cols + 1) * (VALUE_CHARS + 1) + 1);
-    if (out == NULL)
+    int n = threads < 1 ? 1 : threads > MAX_THREADS ? MAX_THREADS : threads;
+    if (n > rows)
+        n = rows > 0 ? (int)rows : 1;
+    RowRange ranges[MAX_THREADS];
+    for (int k = 0; k < n; k++)
+        ranges[k] = (RowRange){(const double *)tv.buf, (const double *)bv.buf, rows * k / n, rows * (k + 1) / n, cols, NULL, 0};
+    int failed;
+    Py_BEGIN_ALLOW_THREADS
+    failed = format_ranges(ranges, n);
+    Py_END_ALLOW_THREADS
+    if (failed) {
+        PyErr_NoMemory();
         goto done;
-    const double *t = (const double *)tv.buf, *b = (const double *)bv.buf;
-    char *start = PyBytes_AS_STRING(out), *p = start;
-    for (Py_ssize_t i = 0; i < rows && p != NULL; i++) {
-        p = put_value(p, t[i]);
-        for (Py_ssize_t j = 0; j < cols && p != NULL; j++) {
-            *p++ = ',';
-            p = put_value(p, b[i * cols + j]);
-        }
-        if (p != NULL)
-            *p++ = '\n';
     }
-    if (p == NULL)
-        Py_CLEAR(out);
-    else
-        _PyBytes_Resize(&out, p - start);
+    size_t total = 0;
+    for (int k = 0; k < n; k++)
+        total += ranges[k].length;
+    out = PyBytes_FromStringAndSize(NULL, (Py_ssize_t)total);
+    if (out != NULL) {
+        char *p = PyBytes_AS_STRING(out);
+        for (int k = 0; k < n; k++) {
+            memcpy(p, ranges[k].text, ranges[k].length);
+            p += ranges[k].length;
+        }
+    }
+    for (int k = 0; k < n; k++)
+        free(ranges[k].text);
 done:
     PyBuffer_Release(&tv);
     PyBuffer_Release(&bv);
@@ -81,7 +144,7 @@ done:
 
 static PyMethodDef methods[] = {
     {"format_rows", (PyCFunction)(void (*)(void))format_rows, METH_FASTCALL,
-     "format_rows(time, block) -> bytes: the rows of results.csv, each value as %.17g"},
+     "format_rows(time, block[, threads]) -> bytes: the rows of results.csv, each value as %.17g"},
     {NULL, NULL, 0, NULL},
 };
 

@@ -75,3 +75,23 @@ def test_python_mode_and_a_missing_module(tmp_path):
     required = _run(code, FTFC_KERNELS="compiled", XDG_CACHE_HOME=str(tmp_path))
     assert required.returncode != 0 and "not compiled" in required.stderr
 
+
+
+def _ties() -> np.ndarray:
+    """Values whose exact decimal expansion has 18 significant digits ending in 5 (m / 4 and
+    m / 8 for odd m near 4e15): "%.17g" must round these ties to even as Python does."""
+    m = np.arange(4_000_000_000_000_001, 4_000_000_000_000_001 + 4000, 2, dtype=np.int64).astype(float)
+    return np.concatenate((m / 4.0, -m / 4.0, m / 8.0, -m / 8.0))
+
+
+@needs_compiler
+@pytest.mark.parametrize("threads", [1, 2, 3, 64])
+def test_compiled_rows_of_ties_in_any_number_of_threads_equal_savetxt(threads):
+    path = ensure_cached(csv_kernel.SOURCE)
+    module = kernels.load_module("csv_text", path)
+    assert not isinstance(module, str), module
+    values = np.concatenate((_ties(), _hard_values()))
+    values = values[: len(values) // 5 * 5]
+    time, block = values[::5].copy(), values.reshape(-1, 5)[:, 1:].copy()
+    assert module.format_rows(time, block, threads) == csv_kernel._savetxt_rows(time, block)
+    assert module.format_rows(time[:0], block[:0], threads) == b""
