@@ -37,6 +37,7 @@ from ftfc.study.campaign import (
 from ftfc.study.executor import VERSION_EXPRESSION, check_workers
 from ftfc.study.transfer import pack, unpack
 from ftfc.study.worker import JOB_STARTED, code_version
+from ftfc_fmus.common import kernels
 
 ROOT = Path(__file__).resolve().parent.parent
 DATA = ROOT / "tests" / "data"
@@ -120,7 +121,7 @@ def cluster(tmp_path_factory):
     workdir = Path(tempfile.mkdtemp(prefix="ftfc-cluster-"))
     (workdir / "tmp").mkdir()
     hidden = [tmp_path_factory.getbasetemp()] + [p for p in (ROOT / "build",) if p.is_dir()]
-    env = {**os.environ, "TMPDIR": str(workdir / "tmp"), "HOME": str(workdir),
+    env = {**os.environ, "TMPDIR": str(workdir / "tmp"), "HOME": str(workdir), "XDG_CACHE_HOME": str(workdir / "cache"),
            "DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES": "1"}
     with open(workdir / "cluster.log", "w") as log:
         proc = subprocess.Popen(["unshare", "--mount", "--propagation", "private", "bash", "-c",
@@ -201,6 +202,11 @@ def _tables(state) -> dict:
             "turbulence": state.turbulence}
 
 
+CACHED_MODULES_EXPRESSION = ("tuple(sorted(__import__('ftfc_fmus.common.kernels', fromlist=['kernels'])"
+                             ".cached_master_modules()))")
+"""Evaluated on a worker: the compiled master modules its own cache holds."""
+
+
 def _detection(folder: Path) -> dict:
     summary = json.loads((folder / "summary.json").read_text())
     flights = {p.name: dict(np.load(p)) for p in sorted((folder / "flights").iterdir())}
@@ -224,6 +230,9 @@ def test_a_campaign_on_workers_that_share_no_folder_gives_the_local_tables(clust
         state = run_campaign(tmp_path, settings=_full(inputs), executor=ex, log=lines.append)
     assert not state.failed, state.failed
     assert _tables(state) == _tables(local_state)
+    if kernels.cached_master_modules():       # the client's compiled modules went with the jobs
+        cached = client.run(eval, CACHED_MODULES_EXPRESSION)
+        assert set(cached.values()) == {tuple(sorted(kernels.cached_master_modules()))}, cached
     assert _detection(tmp_path / "detection") == _detection(local_out / "detection")
     for name, run in local_state.runs.items():
         assert state.runs[name].summary["controller"] == run.summary["controller"]    # the client's path

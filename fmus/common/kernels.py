@@ -21,6 +21,8 @@ import importlib
 import importlib.util
 import os
 import sysconfig
+import tempfile
+from collections.abc import Mapping
 from pathlib import Path
 from types import ModuleType
 
@@ -84,6 +86,42 @@ def cached_module_path(source: Path, glue: Path | None = None) -> Path:
     digest = hashlib.sha256(source.read_bytes() + glue.read_bytes() + " ".join(KERNEL_FLAGS).encode())
     suffix = sysconfig.get_config_var("EXT_SUFFIX") or ".so"
     return cache_root() / f"{source.stem}-{digest.hexdigest()[:16]}" / f"{source.stem}{suffix}"
+
+
+def master_cached_paths() -> dict[str, Path]:
+    """Where this installation's cache holds each module of :data:`CACHED_KERNELS`: by the
+    path relative to :func:`cache_root` (the folder names carry the sources' hash)."""
+    root = Path(__file__).resolve().parents[1]
+    paths = (cached_module_path(root / k) for k in CACHED_KERNELS)
+    return {p.relative_to(cache_root()).as_posix(): p for p in paths}
+
+
+def cached_master_modules() -> dict[str, bytes]:
+    """The bytes of each module of :data:`CACHED_KERNELS` this process finds in its cache, by
+    relative path (none with ``FTFC_KERNELS=python``): what a Dask client sends its workers,
+    so that their offline re-identification runs the client's compiled code
+    (:func:`install_cached_modules`)."""
+    if mode() == "python":
+        return {}
+    return {name: path.read_bytes() for name, path in master_cached_paths().items() if path.is_file()}
+
+
+def install_cached_modules(modules: Mapping[str, bytes]) -> list[str]:
+    """Put each of ``modules`` (:func:`cached_master_modules` of another process) into this
+    process's cache where this installation would look for it and it is missing (a module
+    of other sources has another name and is left out); the names written. Each is written
+    beside its place and moved into it, so processes racing for one place cannot see half a
+    module."""
+    written = []
+    for name, path in master_cached_paths().items():
+        if name not in modules or path.is_file():
+            continue
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=path.parent, delete=False) as tmp:
+            tmp.write(modules[name])
+        os.replace(tmp.name, path)
+        written.append(name)
+    return written
 
 
 def load_module(name: str, path: Path) -> ModuleType | str:

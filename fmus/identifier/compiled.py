@@ -27,6 +27,7 @@ from __future__ import annotations
 import functools
 import struct
 from collections.abc import Callable
+from types import ModuleType
 from typing import Any
 
 from ..common import atmosphere
@@ -179,10 +180,11 @@ def identifier_model(m: IdentifierModel, enabled: bool = True,
     """``m``, stepping in the compiled kernel when it is enabled, available and implements ``m``
     (then ``m`` is made a :class:`CompiledIdentifierModel`), else unchanged (``common.kernels``);
     ``log`` (if given) is told why an enabled kernel is not used."""
-    kernel = select_kernel(KERNEL, enabled)
+    found = current_kernel()
+    kernel = select_kernel(found, enabled)
     if kernel is None:
-        if enabled and isinstance(KERNEL, str) and mode() != "python" and log is not None:
-            log(f"identifier: the Python model runs: {KERNEL}")
+        if enabled and isinstance(found, str) and mode() != "python" and log is not None:
+            log(f"identifier: the Python model runs: {found}")
         return m
     reason = unsupported_reason(m)
     unsupported(reason, "identifier")
@@ -191,6 +193,16 @@ def identifier_model(m: IdentifierModel, enabled: bool = True,
             log(f"identifier: the Python model runs: the compiled kernel does not implement this model ({reason})")
         return m
     return compiled_model(m, kernel)
+
+
+def current_kernel() -> ModuleType | str:
+    """:data:`KERNEL`, looked up again while it is missing from the master's package
+    (``ftfc_fmus``): a Dask worker puts its client's module into the cache after this module
+    was imported (``kernels.install_cached_modules``). An FMU's bundle is not looked up again."""
+    global KERNEL
+    if isinstance(KERNEL, str) and __package__.partition(".")[0] == "ftfc_fmus":
+        KERNEL = import_kernel(__package__, "identifier_kernel")
+    return KERNEL
 
 
 def compiled_model(m: IdentifierModel, kernel) -> CompiledIdentifierModel:

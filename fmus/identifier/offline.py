@@ -60,14 +60,16 @@ def identify(time: np.ndarray, inputs: Mapping[str, np.ndarray], **settings: Any
     Returns a dict of arrays of the length of ``time``: ``time``, every Real output of the
     FMU (31 estimates, innov/metric/threshold/acorr/mavg/var per channel), ``resets_<C>``
     (int), ``fault_detected`` (bool) and ``updates`` (int), in the FMU's time convention
-    (module docstring). ``settings`` are the FMU parameters by name, and ``compiled`` (default
-    false: the Python model, the same numbers on every machine; true: the identifier's
-    compiled kernel where the build check cached it, as the FMU steps it, several times faster
-    but then the numbers depend on whether the process finds the cached module).
+    (module docstring). ``settings`` are the FMU parameters by name, and ``compiled`` (as the
+    FMU's parameter, default true: the identifier's compiled kernel where the build check
+    cached it, as the FMU steps it, about 15 times faster; the Python model where it is not
+    cached, ``FTFC_KERNELS=python`` or ``compiled=False``, the results then differing by the
+    kernel's stated bound, docs/architecture.md). A Dask client sends its cached module to
+    its workers, so that a study gives the same numbers there as on the client.
     """
     t = np.asarray(time, dtype=float)
     n = len(t)
-    compiled = bool(settings.pop("compiled", False))   # opt-in: the compiled kernel where the cache has it
+    compiled = bool(settings.pop("compiled", True))
     model = identifier_model(IdentifierModel(**settings), compiled)
     cols = [np.asarray(inputs[name], dtype=float) for name in IDENTIFIER_INPUTS]
     if runs_compiled(model):

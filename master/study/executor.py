@@ -17,6 +17,7 @@ its scenario by value, and returns its output, which the client alone writes (th
 
 from __future__ import annotations
 
+import hashlib
 import multiprocessing
 import os
 import time
@@ -26,6 +27,8 @@ from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wai
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
+
+from ftfc_fmus.common.kernels import cached_master_modules
 
 from ..errors import FtfcError
 from .jobs import Job
@@ -153,6 +156,8 @@ class DaskExecutor(Executor):
             self.close()
             raise
         self.workers = len(client.scheduler_info().get("workers", {})) or 1
+        self._modules = self._scatter_modules()
+        """The future of this process's compiled master modules (each worker caches them), or None."""
         self._packed: dict[str, tuple[tuple, str, Any]] = {}
         """Resolved path: (its stat signature, token, the scattered bytes' future)."""
         self._jobs: dict[str, tuple[Job, dict[str, str], bool]] = {}
@@ -181,8 +186,18 @@ class DaskExecutor(Executor):
             return self.client.submit(failed_result, job.name, str(exc), key=key, pure=False)
         detached = remote.detached() if hasattr(remote, "detached") else None
         self._jobs[key] = (job, paths, detached is not None)
-        return self.client.submit(execute_remote, key, detached or remote, payloads, self.version, key=key,
-                                  pure=False)
+        return self.client.submit(execute_remote, key, detached or remote, payloads, self.version, self._modules,
+                                  key=key, pure=False)
+
+    def _scatter_modules(self):
+        """This process's compiled master modules (``kernels.cached_master_modules``) on every
+        worker, as one future (None: there are none)."""
+        modules = cached_master_modules()
+        if not modules:
+            return None
+        digest = hashlib.sha256(b"".join(name.encode() + data for name, data in sorted(modules.items()))).hexdigest()
+        name = f"ftfc-modules-{digest[:16]}"
+        return self.client.scatter({name: modules}, hash=False, broadcast=True)[name]
 
     def _ship(self, path: str) -> tuple[str, Any]:
         """The token of a file or folder and the future of its bytes on the cluster (packed and
@@ -227,6 +242,7 @@ class DaskExecutor(Executor):
                 out.append(future)
                 continue
             self._packed = {}          # a lost worker may have held the only copy: scatter again
+            self._modules = self._scatter_modules()
             del self._jobs[future.key]
             new = self.submit(entry[0])
             self._resubmitted[new.key] = entry[0].name

@@ -15,6 +15,7 @@ a job that writes a folder has ``detached()`` (the job returning that output ins
 from __future__ import annotations
 
 import dataclasses
+import functools
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -26,7 +27,7 @@ from ftfc_fmus.common.units import DEG
 from ftfc_fmus.identifier.offline import identify, input_columns
 from ftfc_fmus.identifier.settings import PARAMETERS
 
-from ..results import DEFAULT_FORMAT, read_results
+from ..results import DEFAULT_FORMAT, find_results, read_results
 from ..run import output_folder, run_scenario, write_run
 from ..scenario import Scenario, load_scenario
 from .metrics import metric_signals
@@ -165,9 +166,29 @@ class ReidentifyJob:
         return dataclasses.replace(self, results=move(self.results), nominal_results=nominal)
 
     def _identify(self, path: str) -> tuple[Any, dict[str, np.ndarray]]:
-        res = read_results(Path(path))
+        res = recorded_flight(Path(path))
         cols = input_columns(list(res.names))
         return res, identify(res.time, {k: res[c] for k, c in cols.items()}, **self.settings)
+
+
+@functools.lru_cache(maxsize=2)
+def _read_once(path: Path, signature: tuple[int, int]) -> Any:
+    """``read_results(path)``, kept per process for the file's ``signature``."""
+    return read_results(path)
+
+
+def recorded_flight(path: Path) -> Any:
+    """The results of a recorded flight (``read_results``), read once per worker process while
+    the file is unchanged: the monitor study re-identifies the same two flights (the failure
+    flight and its no-failure twin) with every setting, and reading a 300 s results.csv (1.8 s)
+    took eight times as long as identifying it in the compiled kernel. Read-only: the arrays
+    are shared by the jobs of the process."""
+    given = Path(path).resolve()
+    target = find_results(given) if given.is_dir() else given
+    if target is None or not target.is_file():
+        return read_results(given)      # its one-line error
+    stat = target.stat()
+    return _read_once(target, (stat.st_mtime_ns, stat.st_size))
 
 
 def controllable(metrics: dict[str, Any]) -> bool:

@@ -18,10 +18,14 @@ from pathlib import Path
 from typing import Any
 
 import ftfc_fmus
+from ftfc_fmus.common.kernels import cache_root, install_cached_modules
 
 from ..errors import FtfcError
 from .transfer import Payload, is_token, unpack
 
+SOURCE_SUFFIXES = (".py", ".toml", ".c", ".h")
+"""The files of ftfc and ftfc_fmus that :func:`code_version` hashes: the code, its data and
+the compiled kernels' sources."""
 JOB_STARTED = "ftfc-job-started"
 """The Dask event topic a worker logs when it starts a job (the client counts restarts)."""
 
@@ -57,7 +61,7 @@ def code_version() -> str:
     h = hashlib.sha256()
     roots = {"ftfc": Path(__file__).resolve().parents[1], "ftfc_fmus": Path(ftfc_fmus.__file__).resolve().parent}
     for label, root in roots.items():
-        for path in sorted(p for p in root.rglob("*") if p.suffix in (".py", ".toml") and p.is_file()):
+        for path in sorted(p for p in root.rglob("*") if p.suffix in SOURCE_SUFFIXES and p.is_file()):
             h.update(f"{label}/{path.relative_to(root).as_posix()}\0".encode() + path.read_bytes())
     try:
         version = metadata.version("ftfc")
@@ -86,11 +90,14 @@ def _dask_worker():
         return None
 
 
-def execute_remote(key: str, job, payloads: dict[str, Payload], expected: str) -> dict[str, Any]:
+def execute_remote(key: str, job, payloads: dict[str, Payload], expected: str,
+                   modules: dict[str, bytes] | None = None) -> dict[str, Any]:
     """A job on a Dask worker: log its start (``JOB_STARTED``, the task ``key``), check the
-    worker's ftfc against the client's ``expected``, unpack the transferred files (tokens to
-    local paths, :func:`ftfc.study.transfer.unpack`), run it; in the result every local path
-    of a transferred file reads as its token again (the client maps tokens to its paths)."""
+    worker's ftfc against the client's ``expected``, put the client's compiled master modules
+    (``modules``: ``kernels.cached_master_modules``) into the worker's cache where they are
+    missing, so that both run the same code, unpack the transferred files (tokens to local
+    paths, :func:`ftfc.study.transfer.unpack`), run it; in the result every local path of a
+    transferred file reads as its token again (the client maps tokens to its paths)."""
     worker = _dask_worker()
     address = worker.address if worker is not None else f"process {os.getpid()}"
     if worker is not None:
@@ -98,6 +105,11 @@ def execute_remote(key: str, job, payloads: dict[str, Payload], expected: str) -
     problem = version_mismatch(address, code_version(), expected)
     if problem:
         return {**failed_result(job.name, problem), "worker": address}
+    try:
+        install_cached_modules(modules or {})
+    except OSError as exc:
+        return {**failed_result(job.name, f"{address}: cannot store the compiled modules in {cache_root()} "
+                                          f"({exc})"), "worker": address}
     landed: dict[str, str] = {}
     try:
         local = job.moved(lambda path: landed.setdefault(path, unpack(path, payloads[path])) if is_token(path)
