@@ -69,15 +69,41 @@ class {identifier}(_Adapter):
 '''
 
 
-def _compile_kernels(pkg: Path, spec: FmuSpec, log) -> list[str]:
+class KernelModules:
+    """The kernels compiled by one build, by the bytes they were compiled from (the source and
+    kernel_glue.h): the seven controller FMUs bundle the same controller_kernel.c, which is
+    compiled once (0.85 s each on the loaded 2-core machine) and copied into the others. A
+    source that did not compile is not tried again; its error is kept for each FMU's log."""
+
+    def __init__(self) -> None:
+        self._folder = tempfile.TemporaryDirectory(prefix="ftfc_kernels_")
+        self._built: dict[str, Path | KernelBuildError] = {}
+
+    def compile_into(self, source: Path, glue: Path) -> None:
+        """The module of ``source`` beside it (``KernelBuildError`` when it does not compile)."""
+        key = hashlib.sha256(source.read_bytes() + (glue / "kernel_glue.h").read_bytes()).hexdigest()
+        if key not in self._built:
+            folder = Path(self._folder.name) / key
+            folder.mkdir()
+            try:
+                self._built[key] = compile_kernel(source, folder, glue)
+            except KernelBuildError as exc:
+                self._built[key] = exc
+        built = self._built[key]
+        if isinstance(built, KernelBuildError):
+            raise built
+        shutil.copyfile(built, source.parent / built.name)
+
+
+def _compile_kernels(pkg: Path, spec: FmuSpec, log, modules: KernelModules) -> list[str]:
     """Compile the kernel sources of the FMU's own subpackage (``spec.subpackages[0]``; the
     others are bundled for their Python helpers) in the staged package ``pkg``, each beside
-    its source; the modules built. A kernel that does not compile is left out (its model runs
-    in Python), with one log line."""
+    its source (``modules``: once per build); the modules built. A kernel that does not
+    compile is left out (its model runs in Python), with one log line."""
     built = []
     for source in sorted((pkg / spec.subpackages[0]).glob("*.c")):
         try:
-            compile_kernel(source, source.parent, pkg / "common")
+            modules.compile_into(source, pkg / "common")
             built.append(source.stem)
         except KernelBuildError as exc:
             log(f"{exc}: the FMU runs the pure-Python model")
@@ -172,9 +198,9 @@ def bundled_kernels(fmu: Path) -> list[str]:
     return _build_info(fmu)["kernels"]
 
 
-def build_fmu(spec: FmuSpec, out: Path, log=print) -> Path:
-    """Build one FMU into ``out`` (its kernels compiled in, ``log``: a kernel that did not
-    compile); return its path."""
+def build_fmu(spec: FmuSpec, out: Path, log=print, modules: KernelModules | None = None) -> Path:
+    """Build one FMU into ``out`` (its kernels compiled in, or copied from ``modules``, the
+    kernels of this build so far; ``log``: a kernel that did not compile); return its path."""
     from pythonfmu import FmuBuilder  # late: only building needs pythonfmu
 
     out.mkdir(parents=True, exist_ok=True)
@@ -186,7 +212,7 @@ def build_fmu(spec: FmuSpec, out: Path, log=print) -> Path:
             dest = pkg / f.relative_to(FMUS_ROOT)
             dest.parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(f, dest)
-        kernels = _compile_kernels(pkg, spec, log)
+        kernels = _compile_kernels(pkg, spec, log, modules or KernelModules())
         cls = spec.identifier
         script = stage / f"{spec.script_module}.py"
         script.write_text(SCRIPT_TEMPLATE.format(identifier=cls, package=spec.package, adapter=spec.adapter))
@@ -215,6 +241,7 @@ def build_all(out: Path = DEFAULT_OUT, force: bool = False, log=print, verbose: 
     out = Path(out)
     paths = []
     sources = SourceFiles()
+    modules = KernelModules()
     for spec in FMUS:
         target = out / f"{spec.identifier}.fmu"
         if not (FMUS_ROOT / (spec.adapter.replace(".", "/") + ".py")).is_file():
@@ -225,7 +252,7 @@ def build_all(out: Path = DEFAULT_OUT, force: bool = False, log=print, verbose: 
             if verbose:
                 log(f"{target}: up to date")
         else:
-            build_fmu(spec, out, log=log)
+            build_fmu(spec, out, log=log, modules=modules)
             log(f"{target}: built")
         paths.append(target)
     return paths

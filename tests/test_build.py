@@ -5,6 +5,7 @@ import stat
 import zipfile
 from concurrent.futures import ProcessPoolExecutor
 
+import pytest
 from ftfc.build import FMUS, build_all, source_hash, stored_hash
 from ftfc.ssp import read_ssp
 from ftfc.system import write_default_ssp
@@ -76,3 +77,33 @@ def test_every_variable_of_every_fmu_has_a_description_and_every_real_a_unit(fmu
             assert v.description, f"{spec.identifier}.{v.name}: no description"
             if v.type == "Real":
                 assert v.unit in units, f"{spec.identifier}.{v.name}: unit {v.unit!r} not defined"
+
+
+def test_one_build_compiles_a_kernel_source_once_and_a_failing_one_once(tmp_path, monkeypatch):
+    from ftfc import build
+    from ftfc.kernel_build import FMUS_COMMON, KernelBuildError
+
+    calls = []
+
+    def fake_compile(source, dest_dir, glue=None):
+        calls.append(source.read_bytes())
+        if b"broken" in source.read_bytes():
+            raise KernelBuildError(f"{source.name}: cc failed: broken")
+        target = dest_dir / f"{source.stem}.so"
+        target.write_bytes(b"module of " + source.read_bytes())
+        return target
+
+    monkeypatch.setattr(build, "compile_kernel", fake_compile)
+    modules = build.KernelModules()
+    stages = [tmp_path / f"fmu{i}" for i in range(3)]
+    for stage, text in zip(stages, (b"int a;", b"int a;", b"int b;")):
+        stage.mkdir()
+        (stage / "k.c").write_bytes(text)
+        modules.compile_into(stage / "k.c", FMUS_COMMON)
+    assert calls == [b"int a;", b"int b;"]                     # the second FMU got a copy
+    assert [(s / "k.so").read_bytes() for s in stages] == [b"module of int a;"] * 2 + [b"module of int b;"]
+    for stage in stages[:2]:
+        (stage / "k.c").write_bytes(b"broken")
+        with pytest.raises(KernelBuildError, match="broken"):
+            modules.compile_into(stage / "k.c", FMUS_COMMON)
+    assert calls.count(b"broken") == 1
