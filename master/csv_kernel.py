@@ -2,16 +2,16 @@
 cache folder, with ``numpy.savetxt`` (the same bytes) as the fallback.
 
 Formatting the validation flight's 30001 rows of 153 values with numpy.savetxt's ``%.17g`` took
-1.7 s of its 5.9 s; the C loop formats each value with the C library's ``%.17g`` (correctly
-rounded as Python's, the same bytes: ``tests/test_csv_kernel.py``) without the Python objects
-and without the GIL, the rows split over the process's cores (:func:`formatting_threads`): 1.3
-s on one core, the digit generation being the whole cost. The module is not part of an FMU: the
-master compiles it with the kernels' compiler and flags when the build check runs
-(``kernel_build.ensure_master_kernels``, once per source version and Python), into the user's
-cache (``$XDG_CACHE_HOME/ftfc/kernels/``, default ``~/.cache``;
-``kernels.cached_module_path``). Without a compiler, or with ``FTFC_KERNELS=python``,
-results.csv is written by numpy.savetxt; ``FTFC_KERNELS=compiled`` makes a missing module an
-error.
+1.7 s of its 5.9 s. The C module writes the same bytes (``tests/test_csv_kernel.py``): the
+digits of most values from exact integer arithmetic (about 35 ns a value), the rest by the C
+library's printf (270 ns), without Python objects or the GIL, the rows split over the process's
+cores (:func:`formatting_threads`): 0.29 s for that block on one core, 0.19 s on two (loaded
+machine). The module is not part of an FMU: the master compiles it with the kernels' compiler
+and flags when the build check runs (``kernel_build.ensure_master_kernels``, once per source
+version and Python), into the user's cache (``$XDG_CACHE_HOME/ftfc/kernels/``, default
+``~/.cache``; ``kernels.cached_module_path``). Without a compiler, or with
+``FTFC_KERNELS=python``, results.csv is written by numpy.savetxt; ``FTFC_KERNELS=compiled``
+makes a missing module an error.
 """
 
 from __future__ import annotations

@@ -1,13 +1,16 @@
-/* The text of results.csv's rows in C (ftfc.csv_kernel): each value as C's "%.17g" (correctly
- * rounded by the C library, ties to even, as Python's "%.17g" % x; NaN of either sign as
- * "nan", as Python writes it), without a Python object per value and with the GIL released,
- * the rows split over up to `threads` threads (the digit generation, about 270 ns a value,
- * is the whole cost). tests/test_csv_kernel.py checks the bytes against numpy.savetxt's,
- * the reference and the fallback, including the values whose 18th digit is an exact tie. */
+/* The text of results.csv's rows in C (ftfc.csv_kernel): each value as Python's "%.17g" % x
+ * writes it (17 significant digits, correctly rounded with ties to even, trailing zeros
+ * dropped, "nan" for NaN of either sign), without a Python object per value and with the GIL
+ * released, the rows split over up to `threads` threads. The digits of 1e-11 <= |x| < 1e38
+ * come from exact 128-bit integer arithmetic (put_exact: about 35 ns a value), the others from
+ * the C library's printf (correctly rounded too: about 270 ns, as CPython's own
+ * PyOS_double_to_string). tests/test_csv_kernel.py checks the bytes against numpy.savetxt's,
+ * the reference and the fallback, on the edges of the integer path, exact ties and carries. */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 #include <math.h>
 #include <pthread.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -15,12 +18,189 @@
 #define VALUE_CHARS 32 /* "%.17g" needs at most 24 characters ("-2.2250738585072014e-308") */
 #define MAX_THREADS 8
 
+#ifdef __SIZEOF_INT128__
+/* The exact path: |x| = m 2^e (m < 2^53), and its 17 significant digits D, correctly rounded
+ * (ties to even), are round(|x| 10^k) for k = 16 - E, E = floor(log10 |x|), computed in 128-bit
+ * integers without error: m 5^k 2^(e + k) for 0 <= k <= 27 (5^27 < 2^63: the product stays
+ * below 2^116), m 2^e / 10^-k for -22 <= k < 0 (m 2^e < 2^127). Other magnitudes (below 1e-11
+ * or above 1e38) go to the C library's printf. About 30 ns a value against printf's 270. */
+typedef unsigned __int128 u128;
+
+static const uint64_t POW5[28] = {
+    1ULL, 5ULL, 25ULL, 125ULL, 625ULL, 3125ULL, 15625ULL, 78125ULL, 390625ULL, 1953125ULL,
+    9765625ULL, 48828125ULL, 244140625ULL, 1220703125ULL, 6103515625ULL, 30517578125ULL,
+    152587890625ULL, 762939453125ULL, 3814697265625ULL, 19073486328125ULL, 95367431640625ULL,
+    476837158203125ULL, 2384185791015625ULL, 11920928955078125ULL, 59604644775390625ULL,
+    298023223876953125ULL, 1490116119384765625ULL, 7450580596923828125ULL};
+#define D_LOW 10000000000000000ULL  /* 10^16: D has 17 digits */
+#define D_HIGH 100000000000000000ULL /* 10^17 */
+
+/* floor(|x| 10^k) into *q and the rounding's direction (1: round up, 0: down, -1: exact
+ * half) ; 0 if k is outside the exact path's range. */
+static int scaled(uint64_t m, int e, int k, uint64_t *q, int *up)
+{
+    u128 n, rest, half;
+    if (k >= 0) {
+        if (k > 27)
+            return 0;
+        n = (u128)m * POW5[k];
+        int s = e + k;
+        if (s >= 0) {
+            if (s > 60 || (n << s) >> s != n || (n << s) >= ((u128)D_HIGH << 4))
+                return 0;
+            *q = (uint64_t)(n << s);
+            *up = 0;
+            return 1;
+        }
+        if (-s > 126)
+            return 0;
+        u128 shifted = n >> -s;
+        if (shifted >= ((u128)D_HIGH << 4))
+            return 0;
+        *q = (uint64_t)shifted;
+        rest = n - (shifted << -s);
+        half = (u128)1 << (-s - 1);
+    } else {
+        if (k < -22 || e < 0 || e > 73)
+            return 0;
+        u128 p10 = 1;
+        for (int i = 0; i < -k; i++)
+            p10 *= 10;
+        n = (u128)m << e;
+        u128 quotient = n / p10;
+        if (quotient >= ((u128)D_HIGH << 4))
+            return 0;
+        *q = (uint64_t)quotient;
+        rest = (n - quotient * p10) * 2;
+        half = p10;
+    }
+    *up = rest > half ? 1 : rest == half ? (rest == 0 ? 0 : -1) : 0;
+    return 1;
+}
+
+/* The 17 digits D (10^16 <= D < 10^17) and exponent E of |x| = m 2^e > 0, as %.17g rounds
+ * them; 0 when |x| is outside the exact path. */
+static int seventeen_digits(uint64_t m, int e, uint64_t *D, int *E)
+{
+    /* 2^(bits + e - 1) <= |x| < 2^(bits + e), so floor((bits + e) log10(2)) is E or E + 1
+     * (78913 / 2^18 is log10(2) to 3e-8: over the exponents of doubles the estimate may also
+     * be off by one the other way); the loop corrects it */
+    int bits = 64 - __builtin_clzll(m);
+    int exponent = (int)(((int64_t)(bits + e) * 78913) >> 18);
+    for (int attempt = 0; attempt < 3; attempt++) {
+        uint64_t q;
+        int up;
+        if (!scaled(m, e, 16 - exponent, &q, &up))
+            return 0;
+        if (q < D_LOW) {
+            exponent--;      /* log10 rounded up across a power of ten */
+            continue;
+        }
+        if (q >= D_HIGH) {
+            exponent++;
+            continue;
+        }
+        if (up == 1 || (up == -1 && (q & 1)))
+            q++;
+        if (q == D_HIGH) {
+            q = D_LOW;
+            exponent++;
+        }
+        *D = q;
+        *E = exponent;
+        return 1;
+    }
+    return 0;
+}
+
+/* D's digits as %g lays them out with exponent E (fixed for -4 <= E < 17, else d.ddde+XX),
+ * trailing zeros dropped. */
+static char *put_digits(char *p, uint64_t D, int E)
+{
+    static const char PAIRS[201] =
+        "00010203040506070809101112131415161718192021222324252627282930313233343536373839"
+        "40414243444546474849505152535455565758596061626364656667686970717273747576777879"
+        "8081828384858687888990919293949596979899";
+    char digits[17];
+    uint32_t high = (uint32_t)(D / 100000000ULL), low = (uint32_t)(D % 100000000ULL);
+    for (int i = 15; i >= 9; i -= 2) {      /* digits 9-16: the low eight */
+        memcpy(digits + i, PAIRS + 2 * (low % 100), 2);
+        low /= 100;
+    }
+    for (int i = 7; i >= 1; i -= 2) {       /* digits 0-8: the high nine */
+        memcpy(digits + i, PAIRS + 2 * (high % 100), 2);
+        high /= 100;
+    }
+    digits[0] = (char)('0' + high);
+    int n = 17;
+    while (n > 1 && digits[n - 1] == '0')
+        n--;
+    if (E >= 17 || E < -4) {
+        *p++ = digits[0];
+        if (n > 1) {
+            *p++ = '.';
+            memcpy(p, digits + 1, n - 1);
+            p += n - 1;
+        }
+        *p++ = 'e';
+        *p++ = E < 0 ? '-' : '+';
+        int a = E < 0 ? -E : E;
+        if (a >= 100)
+            *p++ = (char)('0' + a / 100);
+        *p++ = (char)('0' + a / 10 % 10);
+        *p++ = (char)('0' + a % 10);
+        return p;
+    }
+    if (E < 0) {
+        *p++ = '0';
+        *p++ = '.';
+        for (int i = 0; i < -E - 1; i++)
+            *p++ = '0';
+        memcpy(p, digits, n);
+        return p + n;
+    }
+    memcpy(p, digits, E + 1);      /* the integer part: E + 1 of the 17 digits */
+    p += E + 1;
+    if (n > E + 1) {
+        *p++ = '.';
+        memcpy(p, digits + E + 1, n - E - 1);
+        p += n - E - 1;
+    }
+    return p;
+}
+
+static char *put_exact(char *p, double x)
+{
+    uint64_t u;
+    memcpy(&u, &x, sizeof u);
+    int biased = (int)(u >> 52 & 0x7ff);
+    if (biased == 0x7ff || (biased == 0 && (u << 1) != 0))
+        return NULL;                          /* inf, nan, subnormal: printf */
+    if (u >> 63)
+        *p++ = '-';
+    if (biased == 0) {
+        *p++ = '0';                           /* signed zero */
+        return p;
+    }
+    uint64_t m = (u & ((1ULL << 52) - 1)) | (1ULL << 52), D;   /* |x| = m 2^(biased - 1075) */
+    int E;
+    if (!seventeen_digits(m, biased - 1075, &D, &E))
+        return NULL;
+    return put_digits(p, D, E);
+}
+#endif
+
 static char *put_value(char *p, double x)
 {
     if (isnan(x)) {
         memcpy(p, "nan", 3);
         return p + 3;
     }
+#ifdef __SIZEOF_INT128__
+    char *end = put_exact(p, x);
+    if (end != NULL)
+        return end;
+#endif
     return p + snprintf(p, VALUE_CHARS, "%.17g", x);
 }
 

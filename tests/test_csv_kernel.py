@@ -79,9 +79,33 @@ def test_python_mode_and_a_missing_module(tmp_path):
 
 def _ties() -> np.ndarray:
     """Values whose exact decimal expansion has 18 significant digits ending in 5 (m / 4 and
-    m / 8 for odd m near 4e15): "%.17g" must round these ties to even as Python does."""
+    m / 8 for odd m near 4e15): "%.17g" must round these ties to even as Python does (the
+    C library's printf and the module's integer path alike)."""
     m = np.arange(4_000_000_000_000_001, 4_000_000_000_000_001 + 4000, 2, dtype=np.int64).astype(float)
     return np.concatenate((m / 4.0, -m / 4.0, m / 8.0, -m / 8.0))
+
+
+def _exact_path_values(seed: int = 3) -> np.ndarray:
+    """Values at the edges of the C module's integer path (1e-11 <= |x| < 1e38, the rest by
+    printf): powers of ten and five neighbours each way from 1e-15 to 1e39, the 17-nines
+    numbers whose rounding carries into the next power, ties m / 2^j and m 2^j for 53-bit m,
+    and random magnitudes across the range and past both ends."""
+    rng = np.random.default_rng(seed)
+    near = []
+    for power in 10.0 ** np.arange(-15, 40):
+        for direction in (0.0, np.inf):
+            x = power
+            for _ in range(5):
+                x = np.nextafter(x, direction)
+                near.append(x)
+        near.append(power)
+    carries = [float(f"{digits}e{n}") for n in range(-12, 39)
+               for digits in ("9.99999999999999999", "9.9999999999999999", "9.99999999999999995")]
+    m = rng.integers(2**52, 2**53, 2000).astype(float)
+    ties = np.concatenate([m / 2.0**j for j in range(1, 8)] + [m * 2.0**j for j in range(1, 8)])
+    magnitudes = rng.standard_normal(40000) * 10.0 ** rng.uniform(-14.0, 40.0, 40000)
+    values = np.concatenate((near, carries, ties, magnitudes))
+    return np.concatenate((values, -values))
 
 
 @needs_compiler
@@ -90,7 +114,7 @@ def test_compiled_rows_of_ties_in_any_number_of_threads_equal_savetxt(threads):
     path = ensure_cached(csv_kernel.SOURCE)
     module = kernels.load_module("csv_text", path)
     assert not isinstance(module, str), module
-    values = np.concatenate((_ties(), _hard_values()))
+    values = np.concatenate((_ties(), _hard_values(), _exact_path_values()))
     values = values[: len(values) // 5 * 5]
     time, block = values[::5].copy(), values.reshape(-1, 5)[:, 1:].copy()
     assert module.format_rows(time, block, threads) == csv_kernel._savetxt_rows(time, block)
