@@ -11,18 +11,17 @@ fails.
 from __future__ import annotations
 
 import math
-import shutil
 from collections.abc import Iterable
 from ctypes import CFUNCTYPE, PYFUNCTYPE, c_double, c_int, c_size_t, c_uint, c_void_p, cast, sizeof
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from fmpy import extract
 from fmpy.fmi2 import FMU2Slave
 
 from .checks import check_module_clashes, read_description
 from .errors import FtfcError
+from .fmu_folders import extracted_folder
 from .fmu_log import FmuLog
 
 C_TYPES = {"Real": c_double, "Integer": c_int, "Boolean": c_int}
@@ -155,7 +154,8 @@ class FmuUnit:
                                             f"t = {t:.6g} s", self.log))
 
     def free(self, initialized: bool) -> None:
-        """Terminate (if initialized) and free the instance, drop the library, remove the folder."""
+        """Terminate (if initialized) and free the instance and drop the library (its folder
+        stays for the next flight of this process: ``fmu_folders``)."""
         try:
             if initialized:
                 self.fmu.terminate()
@@ -165,7 +165,6 @@ class FmuUnit:
         except Exception:
             pass
         self.log.close()
-        shutil.rmtree(self.unzipdir, ignore_errors=True)
 
 
 def release_pythonfmu_state(unit: FmuUnit) -> None:
@@ -206,7 +205,7 @@ def load_units(paths: dict[str, Path], start_time: float, into: dict[str, FmuUni
         descriptions[name] = md
     for name, path in paths.items():
         md = descriptions[name]
-        unzipdir = extract(str(path))
+        unzipdir = extracted_folder(path)
         fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir,
                         modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
         log = FmuLog(name)
@@ -214,7 +213,6 @@ def load_units(paths: dict[str, Path], start_time: float, into: dict[str, FmuUni
             fmu.instantiate(callbacks=log.callbacks, loggingOn=True)
         except Exception:
             log.close()
-            shutil.rmtree(unzipdir, ignore_errors=True)
             raise FtfcError(failure_message(f"instance {name}: {path} failed to instantiate", log)) from None
         into[name] = FmuUnit(name, path, fmu, md, unzipdir, log)
     for unit in into.values():

@@ -207,18 +207,20 @@ def test_recording_a_subset_gives_the_same_metrics(fmu_dir, root):
 
 def test_a_master_that_fails_to_set_up_frees_what_it_loaded(fmu_dir, tmp_path, monkeypatch):
     """An error after the FMUs are instantiated (here a bad parameter of the second instance)
-    frees every instance and removes its extracted folder (the process-level consequence is
-    tested in test_scenario.py::test_cli_run_that_fails_after_loading_exits_cleanly)."""
+    frees every instance (the process-level consequence is tested in
+    test_scenario.py::test_cli_run_that_fails_after_loading_exits_cleanly; the extracted
+    folders stay for the process's next flight: tests/test_fmu_folders.py)."""
     import ftfc.fmu_unit as fmu_unit
 
-    extracted = []
-    real_extract = fmu_unit.extract
-    monkeypatch.setattr(fmu_unit, "extract", lambda path: extracted.append(real_extract(path)) or extracted[-1])
+    freed = []
+    real_free = fmu_unit.FmuUnit.free
+    monkeypatch.setattr(fmu_unit.FmuUnit, "free", lambda unit, initialized: freed.append(unit.name)
+                        or real_free(unit, initialized))
     system = System("two", {"airframe": Component("airframe", fmu_dir / "Airframe.fmu"),
                             "actuators": Component("actuators", fmu_dir / "Actuators.fmu")}, [])
     with pytest.raises(FtfcError, match="instance actuators has no variable 'nope'"):
         CoSimulation(system, parameters={"actuators.nope": 1.0})
-    assert len(extracted) == 2 and not any(Path(d).exists() for d in extracted)
+    assert sorted(freed) == ["actuators", "airframe"]
 
 
 def test_a_failing_fmu_is_reported_in_its_own_words_and_its_messages_kept(tiny):
