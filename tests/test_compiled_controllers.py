@@ -1,5 +1,6 @@
-"""The controllers' compiled kernel (fmus/controller/controller_kernel.c: the PI and the ANDI
-law's whole step) against the pure-Python laws it restates, bit for bit, and its fallback."""
+"""The controllers' compiled kernel (fmus/controller/controller_kernel.c: the PI, the ANDI and
+the INDI law's whole step) against the pure-Python laws it restates, bit for bit, and its
+fallback."""
 
 from __future__ import annotations
 
@@ -15,8 +16,10 @@ from ftfc_fmus.common.aircraft import citation
 from ftfc_fmus.controller import compiled
 from ftfc_fmus.controller.andi import MOMENT_ESTIMATES, ANDILaw, EngageConfig, GuardConfig
 from ftfc_fmus.controller.common import CommonConfig, ControllerInputs
-from ftfc_fmus.controller.indi import INDILaw
+from ftfc_fmus.controller.indi import INDIConfig, INDILaw
 from ftfc_fmus.controller.pi import PIGains, PILaw
+from ftfc_fmus.controller.rotational import RateLoopGains
+from ftfc_fmus.controller.sami import SAMILaw
 
 ROOT = Path(__file__).resolve().parent.parent
 AERO = citation().aero
@@ -35,6 +38,12 @@ LAWS = {
     "ANDI, engaged at 1 s": lambda: ANDILaw(engage=EngageConfig(andi_engage_time=1.0)),
     "ANDI, engaged at once, tight guard": lambda: ANDILaw(guard=GuardConfig(floor=0.9, ceiling=1.1, cross_ratio=0.01),
                                                           engage=EngageConfig(andi_engage_time=0.0)),
+    "INDI": lambda: INDILaw(),
+    "INDI, measured accelerations, 3 steps delay, integrators, no feedforward": lambda: INDILaw(
+        RateLoopGains(kp_p=9.0, ki_p=2.0, kp_q=6.0, ki_q=1.5, kp_r=5.0, ki_r=0.5, feedforward=False),
+        INDIConfig(filter_wn=20.0, filter_zeta=1.1, u0_delay=3, measured_acceleration=True)),
+    "INDI, no delay, fast filter, other priors": lambda: INDILaw(indi=INDIConfig(
+        Cl_da=-0.2, Cm_de=-1.1, Cn_dr=-0.09, Cl_dr=0.01, filter_wn=200.0, filter_zeta=0.3, u0_delay=0)),
 }
 
 
@@ -44,6 +53,10 @@ def _inputs(rng: random.Random, k: int) -> ControllerInputs:
                          V=rng.choice((rng.uniform(60.0, 150.0), 10.0)), beta=rng.uniform(-0.1, 0.1),
                          phi=rng.uniform(-1.0, 1.0), theta=rng.uniform(-0.3, 0.3), alpha=rng.uniform(-0.1, 0.3),
                          h=rng.choice((2000.0, 12500.0)), de_trim=-0.02, reset=(k // 37) % 2 == 1)
+    for name in ("de_m", "da_m", "dr_m"):
+        setattr(s, name, rng.uniform(-0.1, 0.1))
+    for name in ("pdot", "qdot", "rdot"):
+        setattr(s, name, rng.uniform(-1.0, 1.0))
     for name in MOMENT_ESTIMATES:
         value = AERO[name] * rng.uniform(0.5, 1.5)
         setattr(s, name, value)
@@ -81,6 +94,18 @@ def test_controller_kernel_is_the_python_law_bit_for_bit(controller_kernel, name
     assert python.resets > 5
     if isinstance(python, ANDILaw):
         assert python.engaged and python.guard.rejections > 5
+    if isinstance(python, INDILaw):
+        assert fast._u_hist.maxlen == python.indi.u0_delay + 1 and all(x != 0.0 for x in python.wdot0 + python.u0)
+
+
+@pytest.mark.parametrize("name", [name for name in LAWS if name.startswith("INDI")])
+def test_the_compiled_indi_law_follows_a_change_of_step_size(controller_kernel, name, monkeypatch):
+    monkeypatch.setattr(compiled, "KERNEL", controller_kernel)
+    monkeypatch.setenv(kernels.ENVIRONMENT_VARIABLE, "auto")      # this test chooses the path itself
+    python, fast = LAWS[name](), compiled.compiled_law(LAWS[name]())
+    for seed, h in enumerate((0.01, 0.02, 0.001, 0.05, 0.01)):      # filter coefficients recomputed each time
+        _fly(python, fast, 60, seed=seed, h=h)
+        assert fast._coef_h == h and fast._coef == python._coef
 
 
 def test_a_copy_of_the_compiled_law_goes_on_as_the_python_law(controller_kernel, monkeypatch):
@@ -98,13 +123,16 @@ def test_a_copy_of_the_compiled_law_goes_on_as_the_python_law(controller_kernel,
 
 def test_the_verified_python_source_is_todays():
     assert compiled.python_source_fingerprint() == compiled.VERIFIED_SOURCE, (
-        "a controller source file (common, pi, rotational, andi, onboard_model, atmosphere) changed: restate "
+        "a controller source file (common, pi, rotational, andi, indi, onboard_model, atmosphere) changed: restate "
         "any change in controller_kernel.c, run this file, then set compiled.VERIFIED_SOURCE to "
         f"{compiled.python_source_fingerprint()}")
 
 
 def test_laws_the_kernel_does_not_implement_run_in_python(controller_kernel, monkeypatch):
-    assert "law type INDILaw" == compiled.unsupported_reason(INDILaw())
+    assert "law type SAMILaw" == compiled.unsupported_reason(SAMILaw())
+    law = INDILaw()
+    law.notch = 1.0
+    assert "notch" in compiled.unsupported_reason(law)
     assert compiled.unsupported_reason(ANDILaw(engage=EngageConfig(engage_on_convergence=True))) == \
         "engage_on_convergence"
     law = PILaw()
@@ -113,13 +141,19 @@ def test_laws_the_kernel_does_not_implement_run_in_python(controller_kernel, mon
     monkeypatch.setattr(compiled, "KERNEL", controller_kernel)
     monkeypatch.setenv(kernels.ENVIRONMENT_VARIABLE, "auto")      # this test chooses the path itself
     assert not compiled.runs_compiled(compiled.compiled_law(PILaw(), enabled=False))
+    assert compiled.runs_compiled(compiled.compiled_law(INDILaw()))
+    monkeypatch.setenv(kernels.ENVIRONMENT_VARIABLE, "python")
+    assert not compiled.runs_compiled(compiled.compiled_law(INDILaw()))                 # FTFC_KERNELS=python
+    monkeypatch.setenv(kernels.ENVIRONMENT_VARIABLE, "auto")
     monkeypatch.setattr(compiled, "VERIFIED_SOURCE", "0" * 64)
     assert not compiled.runs_compiled(compiled.compiled_law(PILaw()))       # fingerprint: Python
     monkeypatch.setenv(kernels.ENVIRONMENT_VARIABLE, "compiled")
     with pytest.raises(kernels.KernelUnavailable, match="controller PI: the compiled kernel does not implement"):
         compiled.compiled_law(PILaw())
-    indi = INDILaw()
-    assert compiled.compiled_law(indi) is indi and not compiled.runs_compiled(indi)     # no kernel: no error
+    sami = SAMILaw()
+    assert compiled.compiled_law(sami) is sami and not compiled.runs_compiled(sami)     # no kernel: no error
+    with pytest.raises(kernels.KernelUnavailable, match="controller INDI: the compiled kernel does not implement"):
+        compiled.compiled_law(INDILaw())
 
 
 def test_controller_kernel_bad_input(controller_kernel):
@@ -132,7 +166,7 @@ def test_controller_kernel_bad_input(controller_kernel):
         controller_kernel.step(params, law, object(), 0.0, 0.01)
 
 
-@pytest.mark.parametrize("law", ["PI", "ANDI"])
+@pytest.mark.parametrize("law", ["PI", "ANDI", "INDI"])
 def test_the_controller_and_actuator_fmus_fly_the_same_flight_both_ways(fmu_dir, monkeypatch, law):
     from ftfc.run import run_scenario
 

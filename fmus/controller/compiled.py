@@ -1,5 +1,5 @@
-"""The controllers' compiled path: ``controller_kernel.c`` (the whole step of the PI and the
-ANDI law: ``RateLaw.step`` with the law's surfaces) as the law's ``step``.
+"""The controllers' compiled path: ``controller_kernel.c`` (the whole step of the PI, the
+ANDI and the INDI law: ``RateLaw.step`` with the law's surfaces) as the law's ``step``.
 
 ``compiled_law(law, enabled)`` gives the law the FMU steps: ``law`` itself, whose ``step`` is
 the compiled kernel when the kernel is available and implements ``law``
@@ -9,8 +9,9 @@ the Python law's: the FMU adapter, FMU state save/restore and tests read it as b
 calls the law's Python ``start`` and ``reset_integrators`` for those rare events. Its
 results are the Python law's bit for bit (tests/test_compiled_controllers.py).
 
-The kernel implements exactly today's PI and ANDI laws with the time engagement: a law of
-another type, with an attribute the kernel does not list, ANDI's ``engage_on_convergence``,
+The kernel implements exactly today's PI and ANDI laws with the time engagement and the INDI
+law (every ``INDIConfig`` option: the filters, ``u0_delay``, ``measured_acceleration``): a law
+of another type, with an attribute the kernel does not list, ANDI's ``engage_on_convergence``,
 or changed Python source (``VERIFIED_SOURCE``) runs in Python.
 """
 
@@ -22,21 +23,22 @@ from dataclasses import fields
 
 from ..common import atmosphere
 from ..common.kernels import import_kernel, isa_parameters, select_kernel, shape_reason, source_fingerprint, unsupported
-from . import andi, common, onboard_model, pi, rotational
+from . import andi, common, indi, onboard_model, pi, rotational
 from .andi import GUARDED, ANDILaw, EffectivenessGuard, GuardConfig
 from .common import CommonConfig, RateLaw
+from .indi import INDIConfig, INDILaw
 from .onboard_model import OnboardModel
 from .pi import PIGains, PILaw
 from .rotational import RateLoopGains
 
 KERNEL = import_kernel(__package__, "controller_kernel")
 """The compiled module, or why it is missing (``common.kernels.import_kernel``)."""
-VERIFIED_SOURCE = "d0760139c3d8088260dc31d86d25e516f1c4c437f2fdf497697f351259b46bda"
+VERIFIED_SOURCE = "b50195fba177b14ed444ad10f33ca622812d95ede8a02e84c45c170530cb38d0"
 """sha256 of the Python source files controller_kernel.c restates (common.py, pi.py,
-rotational.py, andi.py, onboard_model.py and common/atmosphere.py,
+rotational.py, andi.py, indi.py, onboard_model.py and common/atmosphere.py,
 ``python_source_fingerprint``); the compiled path runs only while they match
 (tests/test_compiled_controllers.py checks it)."""
-LAWS = {PILaw: 0.0, ANDILaw: 1.0}
+LAWS = {PILaw: 0.0, ANDILaw: 1.0, INDILaw: 2.0}
 """The law types the kernel implements, with their code in the parameter block (P_LAW)."""
 _RATE_LAW_ATTRIBUTES = frozenset({
     "config", "aircraft", "de_lim", "da_lim", "dr_lim", "started", "_reset_prev", "_h", "_g_cmd", "_g_beta",
@@ -46,20 +48,24 @@ _ATTRIBUTES = {
     PILaw: _RATE_LAW_ATTRIBUTES | {"gains", "_int_sign"},
     ANDILaw: _RATE_LAW_ATTRIBUTES | {"gains", "pi_gains", "engage_config", "model", "guard", "engaged",
                                      "engage_at", "_conv_ref", "_conv_since", "_int_sign", "_cmd"},
+    INDILaw: _RATE_LAW_ATTRIBUTES | {"gains", "indi", "model", "_coef", "_coef_h", "xf", "_u_hist",
+                                     "_effectiveness", "_w_prev", "wdot0", "u0"},
 }
 _GUARD_ATTRIBUTES = frozenset({"config", "priors", "accepted", "rejections", "_bounds"})
 _CONFIG_FIELDS = {CommonConfig: ("tau_cmd", "tau_beta", "k_beta", "ki_beta", "beta_feedforward",
                                  "turn_coordination"),
                   PIGains: ("kp_da", "ki_da", "kp_de", "ki_de", "kp_dr", "ki_dr"),
                   RateLoopGains: ("kp_p", "ki_p", "kp_q", "ki_q", "kp_r", "ki_r", "feedforward"),
-                  GuardConfig: ("floor", "ceiling", "cross_ratio")}
+                  GuardConfig: ("floor", "ceiling", "cross_ratio"),
+                  INDIConfig: ("Cl_da", "Cl_dr", "Cm_de", "Cn_da", "Cn_dr", "filter_wn", "filter_zeta", "u0_delay",
+                               "measured_acceleration")}
 """The fields of each configuration the kernel reads (PIGains and RateLoopGains in the order of
 its parameter block); a configuration with other fields runs in Python."""
 
 
 def python_source_fingerprint() -> str | None:
     """The fingerprint of the Python code the kernel restates (None: source unreadable)."""
-    return source_fingerprint(common, pi, rotational, andi, onboard_model, atmosphere)
+    return source_fingerprint(common, pi, rotational, andi, indi, onboard_model, atmosphere)
 
 
 _FINGERPRINT = python_source_fingerprint()
@@ -68,6 +74,8 @@ _FINGERPRINT = python_source_fingerprint()
 
 def _configuration_reason(law: RateLaw) -> str | None:
     configs = [law.config, law.gains] + ([law.pi_gains, law.guard.config] if isinstance(law, ANDILaw) else [])
+    if isinstance(law, INDILaw):
+        configs.append(law.indi)
     for config in configs:
         names = _CONFIG_FIELDS.get(type(config))
         if names is None or {f.name for f in fields(config)} != set(names):
@@ -88,11 +96,11 @@ def unsupported_reason(law: RateLaw) -> str | None:
     reason = _configuration_reason(law)
     if reason is not None:
         return reason
+    if kind in (ANDILaw, INDILaw) and type(law.model) is not OnboardModel:
+        return f"on-board model {type(law.model).__name__}"
     if kind is ANDILaw:
         if type(law.guard) is not EffectivenessGuard or set(vars(law.guard)) - _GUARD_ATTRIBUTES:
             return f"guard {type(law.guard).__name__}"
-        if type(law.model) is not OnboardModel:
-            return f"on-board model {type(law.model).__name__}"
         if law.engage_config.engage_on_convergence:
             return "engage_on_convergence"
     if _FINGERPRINT != VERIFIED_SOURCE:
@@ -100,35 +108,53 @@ def unsupported_reason(law: RateLaw) -> str | None:
     return None
 
 
-def _andi_parameters(law: RateLaw) -> list[float]:
-    """The ANDI part of the parameter block (zeros for the PI law: never read)."""
-    if not isinstance(law, ANDILaw):
-        return [0.0] * (7 + 1 + 7 + 9 + 3)
-    g, m, guard = law.gains, law.model, law.guard
+def _rate_loop_parameters(law: RateLaw) -> list[float]:
+    """The rate-loop gains and the on-board model of an inversion law (ANDI, INDI; zeros for
+    the PI law: never read)."""
+    if not isinstance(law, (ANDILaw, INDILaw)):
+        return [0.0] * (7 + 7)
+    g, m = law.gains, law.model
     gains = [g.kp_p, g.ki_p, g.kp_q, g.ki_q, g.kp_r, g.ki_r, 1.0 if g.feedforward else 0.0]
-    model = [m.S, m.b, m.c, m.Ixx, m.Iyy, m.Izz, m.Ixz]
+    return gains + [m.S, m.b, m.c, m.Ixx, m.Iyy, m.Izz, m.Ixz]
+
+
+def _andi_parameters(law: RateLaw) -> list[float]:
+    """The ANDI part of the parameter block (zeros for the other laws: never read)."""
+    if not isinstance(law, ANDILaw):
+        return [0.0] * (1 + 9 + 3)
+    guard = law.guard
     bounds = [value for bound in guard._bounds for value in bound]
     cross = [guard.priors[GUARDED[3]], guard.priors[GUARDED[4]], guard.config.cross_ratio]
-    return gains + [law.engage_config.andi_engage_time] + model + bounds + cross
+    return [law.engage_config.andi_engage_time] + bounds + cross
+
+
+def _indi_parameters(law: RateLaw) -> list[float]:
+    """The INDI part of the parameter block: the law's effectiveness (Cm_de, Cl_da, Cl_dr,
+    Cn_da, Cn_dr) and filter (zeros for the other laws: never read)."""
+    if not isinstance(law, INDILaw):
+        return [0.0] * (5 + 3)
+    c = law.indi
+    return [*law._effectiveness, c.filter_wn, c.filter_zeta, 1.0 if c.measured_acceleration else 0.0]
 
 
 def kernel_parameters(law: RateLaw) -> bytes:
     """The kernel's parameter block of ``law``: every constant its step reads, in the order of
     controller_kernel.c's enum."""
     c = law.config
-    pi_gains = law.pi_gains if isinstance(law, ANDILaw) else law.gains
     frame = [LAWS[type(law)], c.tau_cmd, c.tau_beta, c.k_beta, c.ki_beta, 1.0 if c.beta_feedforward else 0.0,
              1.0 if c.turn_coordination else 0.0, atmosphere.G0, common.V_MIN, *law.de_lim, *law.da_lim, *law.dr_lim]
-    gains = [getattr(pi_gains, name) for name in _CONFIG_FIELDS[PIGains]]
+    pi_gains = law.pi_gains if isinstance(law, ANDILaw) else law.gains if isinstance(law, PILaw) else None
+    gains = [0.0 if pi_gains is None else getattr(pi_gains, name) for name in _CONFIG_FIELDS[PIGains]]
     air = isa_parameters()
-    values = [float(v) for v in frame + gains + _andi_parameters(law) + air]
+    values = [float(v) for v in frame + gains + _rate_loop_parameters(law) + _andi_parameters(law)
+              + _indi_parameters(law) + air]
     return struct.pack(f"{len(values)}d", *values)
 
 
 def compiled_law(law: RateLaw, enabled: bool = True) -> RateLaw:
     """``law``, stepping in the compiled kernel when it is enabled, available and implements
     ``law`` (its ``step`` then is the kernel's), else unchanged (``common.kernels``). A law
-    type the kernel has no step for (``LAWS``: INDI, SAMI, ANSC) is unchanged in every mode,
+    type the kernel has no step for (not in ``LAWS``: SAMI, ANSC, ...) is unchanged in every mode,
     ``FTFC_KERNELS=compiled`` included: it has no compiled path to require."""
     if type(law) not in LAWS:
         return law

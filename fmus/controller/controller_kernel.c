@@ -1,18 +1,22 @@
 /* The controllers' per-step kernel in C: RateLaw.step of common.py (the reset edge, the command
  * filters, the sideslip outer loop, the limits and the anti-windup integrators) with the
- * surfaces of PILaw (pi.py) or of ANDILaw (andi.py: the PI fallback, the engagement by time,
+ * surfaces of PILaw (pi.py), of ANDILaw (andi.py: the PI fallback, the engagement by time,
  * the virtual control of rotational.py, the guarded inversion of the on-board model of
- * onboard_model.py).
+ * onboard_model.py) or of INDILaw (indi.py: the low-pass filters of the rate differences or
+ * the measured accelerations and of the delayed measured positions, with their ZOH
+ * coefficients, and the incremental inversion).
  *
  * A statement of that Python code in C, operation for operation in the same order, so that
- * with -O2 -fno-fast-math -ffp-contract=off and the same libm (exp, sin, cos, pow, sqrt) its
- * results are CPython's bit for bit (tests/test_compiled_controllers.py). Every constant comes
- * from Python in the parameter block (compiled.py: kernel_parameters), none is typed here.
+ * with -O2 -fno-fast-math -ffp-contract=off and the same libm (exp, sin, cos, pow, sqrt, log2,
+ * ceil) its results are CPython's bit for bit (tests/test_compiled_controllers.py). Every
+ * constant comes from Python in the parameter block (compiled.py: kernel_parameters), none is
+ * typed here.
  *
  * The state stays the law object's: the kernel reads and writes the law's attributes (its
- * instance dict, the names of common.py and andi.py) and the guard's, so everything that
- * reads a law (the FMU adapter, FMU state save/restore, tests) sees the Python law. Rare
- * events call the law's own Python methods: start (the first step) and reset_integrators.
+ * instance dict, the names of common.py, andi.py and indi.py; INDI's position history is the
+ * law's deque, appended to by its own append) and the guard's, so everything that reads a law
+ * (the FMU adapter, FMU state save/restore, tests) sees the Python law. Rare events call the
+ * law's own Python methods: start (the first step) and reset_integrators.
  *
  * Python entry point (METH_FASTCALL, one call per FMU step):
  *   step(params: bytes, law, s, t, h) -> (de, da, dr), s the inputs (attributes by contract name)
@@ -24,14 +28,17 @@ enum {
     P_LAW, P_TAU_CMD, P_TAU_BETA, P_K_BETA, P_KI_BETA, P_BETA_FEEDFORWARD, P_TURN_COORDINATION, P_G0, P_V_MIN,
     P_DE_LO, P_DE_HI, P_DA_LO, P_DA_HI, P_DR_LO, P_DR_HI,
     P_PI_KP_DA, P_PI_KI_DA, P_PI_KP_DE, P_PI_KI_DE, P_PI_KP_DR, P_PI_KI_DR,
-    P_KP_P, P_KI_P, P_KP_Q, P_KI_Q, P_KP_R, P_KI_R, P_FEEDFORWARD, P_ENGAGE_TIME,
+    P_KP_P, P_KI_P, P_KP_Q, P_KI_Q, P_KP_R, P_KI_R, P_FEEDFORWARD,
     P_S, P_B, P_C, P_IXX, P_IYY, P_IZZ, P_IXZ,
+    P_ENGAGE_TIME,
     P_PRIOR_LDA, P_LO_LDA, P_HI_LDA, P_PRIOR_MDE, P_LO_MDE, P_HI_MDE, P_PRIOR_NDR, P_LO_NDR, P_HI_NDR,
     P_PRIOR_LDR, P_PRIOR_NDA, P_CROSS_RATIO,
+    P_INDI_M_DE, P_INDI_L_DA, P_INDI_L_DR, P_INDI_N_DA, P_INDI_N_DR, P_FILTER_WN, P_FILTER_ZETA,
+    P_MEASURED_ACCELERATION,
     P_RHO0, P_LAPSE, P_T0, P_EXPONENT, P_H_TROPOPAUSE, P_RHO_TROPOPAUSE, P_K_STRATOSPHERE,
     P_COUNT
 };
-enum { LAW_PI = 0, LAW_ANDI = 1 };
+enum { LAW_PI = 0, LAW_ANDI = 1, LAW_INDI = 2 };
 
 /* The attribute names the kernel reads and writes (interned at import). */
 #define NAMES(X) \
@@ -40,7 +47,9 @@ enum { LAW_PI = 0, LAW_ANDI = 1 };
     X(_int_sign) X(_cmd) X(guard) X(accepted) X(rejections) X(start) X(reset_integrators) \
     X(reset) X(p_ref) X(q_ref) X(beta_ref) X(beta) X(phi) X(theta) X(V) X(p) X(q) X(r) X(de_trim) \
     X(h) X(alpha) X(Cl_0) X(Cl_b) X(Cl_p) X(Cl_r) X(Cl_da) X(Cl_dr) X(Cm_0) X(Cm_a) X(Cm_q) X(Cm_de) \
-    X(Cn_0) X(Cn_b) X(Cn_p) X(Cn_r) X(Cn_da) X(Cn_dr)
+    X(Cn_0) X(Cn_b) X(Cn_p) X(Cn_r) X(Cn_da) X(Cn_dr) \
+    X(xf) X(_u_hist) X(_coef) X(_coef_h) X(_w_prev) X(wdot0) X(u0) X(append) X(de_m) X(da_m) X(dr_m) \
+    X(pdot) X(qdot) X(rdot)
 #define AS_ENUM(name) N_##name,
 #define AS_TEXT(name) #name,
 enum { NAMES(AS_ENUM) N_COUNT };
@@ -72,6 +81,13 @@ static int law_set_object(PyObject *dict, int name, PyObject *value)
 static int law_set(PyObject *dict, int name, double value)
 {
     return law_set_object(dict, name, PyFloat_FromDouble(value));
+}
+
+/* Item i of list `list` set to a new float. */
+static int law_set_list_item(PyObject *list, Py_ssize_t i, double value)
+{
+    PyObject *item = PyFloat_FromDouble(value);
+    return (item == NULL || PyList_SetItem(list, i, item) < 0) ? -1 : 0;
 }
 
 static int input_get(PyObject *s, int name, double *out)
@@ -114,6 +130,22 @@ static int law_triple(PyObject *dict, int name, double *out)
         return -1;
     }
     return read_doubles(value, out, 3, NAME_TEXT[name]);
+}
+
+/* The law's _int_sign: its own (PI, ANDI) or its class's (RateLaw's, INDI). */
+static int law_signs(PyObject *law, PyObject *dict, double *out)
+{
+    PyObject *value = PyDict_GetItemWithError(dict, name_object[N__int_sign]);
+    if (value != NULL)
+        return read_doubles(value, out, 3, "_int_sign");
+    if (PyErr_Occurred())
+        return -1;
+    value = PyObject_GetAttr(law, name_object[N__int_sign]);
+    if (value == NULL)
+        return -1;
+    const int status = read_doubles(value, out, 3, "_int_sign");
+    Py_DECREF(value);
+    return status;
 }
 
 static int call_method(PyObject *law, int name, PyObject *arg)
@@ -357,16 +389,23 @@ static int andi_invert(const double *P, Guard *g, const double *d, const double 
     return 1;
 }
 
-/* ANDILaw._surfaces once engaged: the virtual control, the inversion, or the held commands. */
-static int andi_surfaces(const double *P, PyObject *dict, PyObject *s, const Frame *f, const double *e, double *u)
+/* rotational.py virtual_control: v = wdot_c + kp e + ki int(e) (ANDI, INDI). */
+static void virtual_control(const double *P, const Frame *f, const double *e, double *v)
 {
-    double v[3] = {P[P_KP_P] * e[0] + P[P_KI_P] * f->i_p, P[P_KP_Q] * e[1] + P[P_KI_Q] * f->i_q,
-                   P[P_KP_R] * e[2] + P[P_KI_R] * f->i_r};
+    v[0] = P[P_KP_P] * e[0] + P[P_KI_P] * f->i_p;
+    v[1] = P[P_KP_Q] * e[1] + P[P_KI_Q] * f->i_q;
+    v[2] = P[P_KP_R] * e[2] + P[P_KI_R] * f->i_r;
     if (P[P_FEEDFORWARD] != 0.0) {
         v[0] += f->pdot_c;
         v[1] += f->qdot_c;
     }
-    double d[E_COUNT];
+}
+
+/* ANDILaw._surfaces once engaged: the virtual control, the inversion, or the held commands. */
+static int andi_surfaces(const double *P, PyObject *dict, PyObject *s, const Frame *f, const double *e, double *u)
+{
+    double v[3], d[E_COUNT];
+    virtual_control(P, f, e, v);
     Guard g;
     if (inputs_get(s, INVERT_INPUTS, d, E_COUNT) < 0 || guard_open(dict, &g) < 0)
         return -1;
@@ -396,6 +435,204 @@ static int andi_engagement(const double *P, PyObject *law, PyObject *dict, Frame
     return 1;
 }
 
+/* indi.py expm2: the matrix exponential of a 2x2 matrix (scaling and squaring of a Taylor
+ * series), the Python's loops and their order. */
+static void expm2(const double a[2][2], double result[2][2])
+{
+    const double row0 = fabs(a[0][0]) + fabs(a[0][1]), row1 = fabs(a[1][0]) + fabs(a[1][1]);
+    const double norm = row1 > row0 ? row1 : row0;
+    int k = 0;
+    if (norm > 0) {
+        k = (int)ceil(log2(norm)) + 4;
+        k = k < 0 ? 0 : k;
+    }
+    const double s = pow(2.0, (double)-k);
+    const double m[2][2] = {{a[0][0] * s, a[0][1] * s}, {a[1][0] * s, a[1][1] * s}};
+    double term[2][2] = {{1.0, 0.0}, {0.0, 1.0}}, next[2][2];
+    result[0][0] = 1.0, result[0][1] = 0.0, result[1][0] = 0.0, result[1][1] = 1.0;
+    for (int n = 1; n < 20; n++) {
+        for (int i = 0; i < 2; i++)
+            for (int j = 0; j < 2; j++)
+                next[i][j] = (term[i][0] * m[0][j] + term[i][1] * m[1][j]) / (double)n;
+        for (int i = 0; i < 2; i++)
+            for (int j = 0; j < 2; j++) {
+                term[i][j] = next[i][j];
+                result[i][j] = result[i][j] + term[i][j];
+            }
+    }
+    for (int step = 0; step < k; step++) {
+        for (int i = 0; i < 2; i++)
+            for (int j = 0; j < 2; j++)
+                next[i][j] = result[i][0] * result[0][j] + result[i][1] * result[1][j];
+        for (int i = 0; i < 2; i++)
+            for (int j = 0; j < 2; j++)
+                result[i][j] = next[i][j];
+    }
+}
+
+/* indi.py lowpass_filter: (P11, P12, P21, P22, G1, G2) of the ZOH discretization over h. */
+static void lowpass_filter(double wn, double zeta, double h, double *coef)
+{
+    const double a[2][2] = {{0.0, h}, {-wn * wn * h, -2.0 * zeta * wn * h}};
+    double E[2][2];
+    expm2(a, E);
+    const double b2 = wn * wn;
+    const double m01 = E[0][1] * b2, m11 = (E[1][1] - 1.0) * b2;
+    coef[0] = E[0][0], coef[1] = E[0][1], coef[2] = E[1][0], coef[3] = E[1][1];
+    coef[4] = -2.0 * zeta / wn * m01 - m11 / b2;
+    coef[5] = m01;
+}
+
+/* The filter coefficients of INDILaw._filter: recomputed (and stored) when h changed. */
+static int indi_coefficients(const double *P, PyObject *dict, double h, double *coef)
+{
+    double h_cached;
+    if (law_get(dict, N__coef_h, &h_cached) < 0)
+        return -1;
+    if (h == h_cached) {
+        PyObject *stored = PyDict_GetItemWithError(dict, name_object[N__coef]);
+        if (stored == NULL && !PyErr_Occurred())
+            PyErr_SetString(PyExc_AttributeError, "controller_kernel: the law has no _coef");
+        return stored == NULL ? -1 : read_doubles(stored, coef, 6, "_coef");
+    }
+    lowpass_filter(P[P_FILTER_WN], P[P_FILTER_ZETA], h, coef);
+    return (law_set_object(dict, N__coef, new_floats(coef, 6, 1)) < 0 || law_set(dict, N__coef_h, h) < 0) ? -1 : 0;
+}
+
+/* A tuple of the inputs' attribute objects (as the Python law stores them), their values in out. */
+static PyObject *input_tuple(PyObject *s, const int *names, double *out)
+{
+    PyObject *tuple = PyTuple_New(3);
+    for (int i = 0; tuple != NULL && i < 3; i++) {
+        PyObject *value = PyObject_GetAttr(s, name_object[names[i]]);
+        if (value == NULL || (out[i] = PyFloat_AsDouble(value), out[i] == -1.0 && PyErr_Occurred())) {
+            Py_XDECREF(value);
+            Py_CLEAR(tuple);
+            break;
+        }
+        PyTuple_SET_ITEM(tuple, i, value);
+    }
+    return tuple;
+}
+
+static const int POSITIONS[3] = {N_de_m, N_da_m, N_dr_m}, RATES[3] = {N_p, N_q, N_r},
+                 ACCELERATIONS[3] = {N_pdot, N_qdot, N_rdot};
+
+/* INDILaw._filter's six inputs: the rate differences (or pdot, qdot, rdot) and the oldest
+ * positions of the history after appending today's; _w_prev updated. */
+static int indi_signals(const double *P, PyObject *dict, PyObject *s, double h, double *signals)
+{
+    PyObject *hist = PyDict_GetItemWithError(dict, name_object[N__u_hist]);
+    if (hist == NULL) {
+        if (!PyErr_Occurred())
+            PyErr_SetString(PyExc_AttributeError, "controller_kernel: the law has no _u_hist");
+        return -1;
+    }
+    double now[3], w[3], w_prev[3];
+    PyObject *positions = input_tuple(s, POSITIONS, now);
+    if (positions == NULL || call_method(hist, N_append, positions) < 0) {
+        Py_XDECREF(positions);
+        return -1;
+    }
+    Py_DECREF(positions);
+    PyObject *oldest = PySequence_GetItem(hist, 0);
+    const int read = oldest == NULL ? -1 : read_doubles(oldest, signals + 3, 3, "_u_hist[0]");
+    Py_XDECREF(oldest);
+    PyObject *rates = read < 0 ? NULL : input_tuple(s, RATES, w);
+    if (rates == NULL)
+        return -1;
+    if (P[P_MEASURED_ACCELERATION] != 0.0) {
+        if (inputs_get(s, ACCELERATIONS, signals, 3) < 0) {
+            Py_DECREF(rates);
+            return -1;
+        }
+    } else {
+        if (law_triple(dict, N__w_prev, w_prev) < 0) {
+            Py_DECREF(rates);
+            return -1;
+        }
+        for (int i = 0; i < 3; i++)
+            signals[i] = (w[i] - w_prev[i]) / h;
+    }
+    return law_set_object(dict, N__w_prev, rates);
+}
+
+/* The six second-order low-pass filters of INDILaw._filter on the law's xf (a list of six
+ * [x1, x2] lists, overwritten in place); wdot0 and u0 are their outputs x1. */
+static int indi_filter(PyObject *dict, const double *coef, const double *signals, double *wdot0, double *u0)
+{
+    PyObject *xf = PyDict_GetItemWithError(dict, name_object[N_xf]);
+    if (xf == NULL || !PyList_Check(xf) || PyList_GET_SIZE(xf) != 6) {
+        if (!PyErr_Occurred())
+            PyErr_SetString(PyExc_TypeError, "controller_kernel: the law's xf must be a list of 6 lists");
+        return -1;
+    }
+    double x1[6];
+    for (Py_ssize_t i = 0; i < 6; i++) {
+        PyObject *x = PyList_GET_ITEM(xf, i);
+        double old[2];
+        if (!PyList_Check(x) || read_doubles(x, old, 2, "xf") < 0) {
+            if (!PyErr_Occurred())
+                PyErr_SetString(PyExc_TypeError, "controller_kernel: the law's xf must be a list of 6 lists");
+            return -1;
+        }
+        const double u = signals[i];
+        x1[i] = coef[0] * old[0] + coef[1] * old[1] + coef[4] * u;
+        const double x2 = coef[2] * old[0] + coef[3] * old[1] + coef[5] * u;
+        PyObject *first = PyFloat_FromDouble(x1[i]);
+        if (first == NULL || PyList_SetItem(x, 0, first) < 0 || law_set_list_item(x, 1, x2) < 0)
+            return -1;
+    }
+    for (int i = 0; i < 3; i++)
+        wdot0[i] = x1[i], u0[i] = x1[3 + i];
+    return (law_set_object(dict, N_wdot0, new_floats(wdot0, 3, 1)) < 0
+            || law_set_object(dict, N_u0, new_floats(u0, 3, 1)) < 0) ? -1 : 0;
+}
+
+/* INDILaw._surfaces: the filters, the virtual control and the incremental inversion
+ * (OnboardModel.condition, inertia_times, solve_lateral). */
+static int indi_surfaces(const double *P, PyObject *dict, PyObject *s, const Frame *f, const double *e, double h,
+                         double *u)
+{
+    double coef[6], signals[6], wdot0[3], u0[3], v[3], air[2];
+    static const int AIR[2] = {N_V, N_h};
+    if (indi_coefficients(P, dict, h, coef) < 0 || indi_signals(P, dict, s, h, signals) < 0
+        || indi_filter(dict, coef, signals, wdot0, u0) < 0 || inputs_get(s, AIR, air, 2) < 0)
+        return -1;
+    virtual_control(P, f, e, v);
+    double V = air[0];
+    if (V < P[P_V_MIN])
+        V = P[P_V_MIN];
+    const double qS = 0.5 * isa_density(P + P_RHO0, air[1]) * V * V * P[P_S];
+    const double x = v[0] - wdot0[0], y = v[1] - wdot0[1], z = v[2] - wdot0[2];
+    const double Ixz = P[P_IXZ];
+    const double iL = P[P_IXX] * x - Ixz * z, iM = P[P_IYY] * y, iN = -Ixz * x + P[P_IZZ] * z;
+    const double qSb = qS * P[P_B];
+    const double l_a = P[P_INDI_L_DA], l_r = P[P_INDI_L_DR], n_a = P[P_INDI_N_DA], n_r = P[P_INDI_N_DR];
+    const double k_l = iL / qSb, k_n = iN / qSb;
+    const double det = l_a * n_r - l_r * n_a;
+    const double da = (k_l * n_r - l_r * k_n) / det, dr = (l_a * k_n - n_a * k_l) / det;
+    u[0] = u0[0] + iM / (qS * P[P_C]) / P[P_INDI_M_DE];
+    u[1] = u0[1] + da;
+    u[2] = u0[2] + dr;
+    return 0;
+}
+
+/* The unlimited surfaces u of the law's _surfaces (PI, ANDI or INDI). */
+static int law_surfaces(const double *P, PyObject *law, PyObject *dict, PyObject *s, Frame *f, const double *in,
+                        const double *e, double t, double h, double *u)
+{
+    if (P[P_LAW] == LAW_INDI)
+        return indi_surfaces(P, dict, s, f, e, h, u);
+    const int engaged = P[P_LAW] == LAW_ANDI ? andi_engagement(P, law, dict, f, t) : 0;
+    if (engaged < 0)
+        return -1;
+    if (engaged)
+        return andi_surfaces(P, dict, s, f, e, u);
+    pi_surfaces(P, f, in[S_DE_TRIM], e, u);
+    return 0;
+}
+
 static PyObject *py_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
@@ -419,15 +656,9 @@ static PyObject *py_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs
         status = (frame_read(dict, &f) < 0 || inputs_get(s, STEP_INPUTS, in, S_COUNT) < 0) ? -1 : 0;
     if (status == 0) {
         frame_errors(P, &f, in, g, e);
-        const int engaged = P[P_LAW] == LAW_ANDI ? andi_engagement(P, law, dict, &f, t) : 0;
-        if (engaged < 0)
-            status = -1;
-        else if (engaged)
-            status = andi_surfaces(P, dict, s, &f, e, u);
-        else
-            pi_surfaces(P, &f, in[S_DE_TRIM], e, u);
+        status = law_surfaces(P, law, dict, s, &f, in, e, t, h, u);
     }
-    if (status == 0 && law_triple(dict, N__int_sign, sign) == 0) {
+    if (status == 0 && law_signs(law, dict, sign) == 0) {
         frame_limits(P, &f, sign, e, h, u);
         status = (frame_write(dict, &f) < 0 || law_set(dict, N_de, u[0]) < 0 || law_set(dict, N_da, u[1]) < 0
                   || law_set(dict, N_dr, u[2]) < 0) ? -1 : 0;
@@ -453,7 +684,7 @@ static PyMethodDef methods[] = {
 };
 
 static struct PyModuleDef module = {
-    PyModuleDef_HEAD_INIT, "controller_kernel", "The rate laws' step in C (PI and ANDI; see common.py).",
+    PyModuleDef_HEAD_INIT, "controller_kernel", "The rate laws' step in C (PI, ANDI and INDI; see common.py).",
     -1, methods, NULL, NULL, NULL, NULL,
 };
 
