@@ -1,6 +1,6 @@
-"""The controllers' compiled kernel (fmus/controller/controller_kernel.c: the PI, the ANDI and
-the INDI law's whole step) against the pure-Python laws it restates, bit for bit, and its
-fallback."""
+"""The controllers' compiled kernel (fmus/controller/controller_kernel.c: the PI, the ANDI, the
+INDI and the ANSC law's whole step) against the pure-Python laws it restates, bit for bit, and
+its fallback."""
 
 from __future__ import annotations
 
@@ -8,6 +8,7 @@ import copy
 import math
 import random
 from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
 from ftfc.build import bundled_kernels
@@ -15,6 +16,7 @@ from ftfc_fmus.common import kernels
 from ftfc_fmus.common.aircraft import citation
 from ftfc_fmus.controller import compiled
 from ftfc_fmus.controller.andi import MOMENT_ESTIMATES, ANDILaw, EngageConfig, GuardConfig
+from ftfc_fmus.controller.ansc import ANSCGains, ANSCLaw, NetworkConfig
 from ftfc_fmus.controller.common import CommonConfig, ControllerInputs
 from ftfc_fmus.controller.indi import INDIConfig, INDILaw
 from ftfc_fmus.controller.pi import PIGains, PILaw
@@ -44,6 +46,10 @@ LAWS = {
         INDIConfig(filter_wn=20.0, filter_zeta=1.1, u0_delay=3, measured_acceleration=True)),
     "INDI, no delay, fast filter, other priors": lambda: INDILaw(indi=INDIConfig(
         Cl_da=-0.2, Cm_de=-1.1, Cn_dr=-0.09, Cl_dr=0.01, filter_wn=200.0, filter_zeta=0.3, u0_delay=0)),
+    "ANSC": lambda: ANSCLaw(),
+    "ANSC, its paper's update (no composite learning), other network": lambda: ANSCLaw(
+        ANSCGains(composite=False, gamma_p=30.0, eta_q=0.0, eps_r=0.02), NetworkConfig(width=0.5, bias=1.0)),
+    "ANSC, the DI baseline (no compensation)": lambda: ANSCLaw(ANSCGains(compensation=False)),
 }
 
 
@@ -73,6 +79,9 @@ def _state(law) -> dict:
     state = {k: v for k, v in vars(law).items() if k not in ("step", "guard", "model", "config", "aircraft")}
     if isinstance(law, ANDILaw):
         state["guard"] = (list(law.guard.accepted), law.guard.rejections)
+    if isinstance(law, ANSCLaw):
+        error = law.inversion_error
+        state["inversion_error"] = (error.delta, error._prev, error._difference.previous)
     return state
 
 
@@ -91,11 +100,15 @@ def test_controller_kernel_is_the_python_law_bit_for_bit(controller_kernel, name
     python, fast = LAWS[name](), compiled.compiled_law(LAWS[name]())
     assert compiled.runs_compiled(fast) and not compiled.runs_compiled(python)
     _fly(python, fast, 500, seed=len(name))
-    assert python.resets > 5
+    assert python.resets > 5 or not python.reads_reset
     if isinstance(python, ANDILaw):
         assert python.engaged and python.guard.rejections > 5
     if isinstance(python, INDILaw):
         assert fast._u_hist.maxlen == python.indi.u0_delay + 1 and all(x != 0.0 for x in python.wdot0 + python.u0)
+    if isinstance(python, ANSCLaw):
+        learned = [w != 0.0 for weights in python.weights for w in weights]
+        assert all(learned) if python.gains.compensation else not any(learned)
+        assert all(e != 0.0 for e in python.prediction_error) == (python.gains.compensation and python.gains.composite)
 
 
 @pytest.mark.parametrize("name", [name for name in LAWS if name.startswith("INDI")])
@@ -123,7 +136,8 @@ def test_a_copy_of_the_compiled_law_goes_on_as_the_python_law(controller_kernel,
 
 def test_the_verified_python_source_is_todays():
     assert compiled.python_source_fingerprint() == compiled.VERIFIED_SOURCE, (
-        "a controller source file (common, pi, rotational, andi, indi, onboard_model, atmosphere) changed: restate "
+        "a controller source file (common, pi, rotational, andi, indi, ansc, inversion_error, onboard_model, "
+        "atmosphere) changed: restate "
         "any change in controller_kernel.c, run this file, then set compiled.VERIFIED_SOURCE to "
         f"{compiled.python_source_fingerprint()}")
 
@@ -133,6 +147,13 @@ def test_laws_the_kernel_does_not_implement_run_in_python(controller_kernel, mon
     law = INDILaw()
     law.notch = 1.0
     assert "notch" in compiled.unsupported_reason(law)
+    assert compiled.unsupported_reason(ANSCLaw()) is None
+    law = ANSCLaw()
+    law.inversion_error.extra = 1.0
+    assert compiled.unsupported_reason(law) == "inversion error InversionError"
+    monkeypatch.setattr(compiled, "sys", SimpleNamespace(version_info=(3, 12, 0)))
+    assert compiled.unsupported_reason(ANSCLaw()).startswith("Python 3.12 or later (sum() of floats is compensated")
+    monkeypatch.undo()
     assert compiled.unsupported_reason(ANDILaw(engage=EngageConfig(engage_on_convergence=True))) == \
         "engage_on_convergence"
     law = PILaw()
@@ -166,7 +187,7 @@ def test_controller_kernel_bad_input(controller_kernel):
         controller_kernel.step(params, law, object(), 0.0, 0.01)
 
 
-@pytest.mark.parametrize("law", ["PI", "ANDI", "INDI"])
+@pytest.mark.parametrize("law", ["PI", "ANDI", "INDI", "ANSC"])
 def test_the_controller_and_actuator_fmus_fly_the_same_flight_both_ways(fmu_dir, monkeypatch, law):
     from ftfc.run import run_scenario
 

@@ -1,5 +1,5 @@
 """The controllers' compiled path: ``controller_kernel.c`` (the whole step of the PI, the
-ANDI and the INDI law: ``RateLaw.step`` with the law's surfaces) as the law's ``step``.
+ANDI, the INDI and the ANSC law: ``RateLaw.step`` with the law's surfaces) as the law's ``step``.
 
 ``compiled_law(law, enabled)`` gives the law the FMU steps: ``law`` itself, whose ``step`` is
 the compiled kernel when the kernel is available and implements ``law``
@@ -9,36 +9,43 @@ the Python law's: the FMU adapter, FMU state save/restore and tests read it as b
 calls the law's Python ``start`` and ``reset_integrators`` for those rare events. Its
 results are the Python law's bit for bit (tests/test_compiled_controllers.py).
 
-The kernel implements exactly today's PI and ANDI laws with the time engagement and the INDI
-law (every ``INDIConfig`` option: the filters, ``u0_delay``, ``measured_acceleration``): a law
-of another type, with an attribute the kernel does not list, ANDI's ``engage_on_convergence``,
-or changed Python source (``VERIFIED_SOURCE``) runs in Python.
+The kernel implements exactly today's PI and ANDI laws with the time engagement, the INDI law
+(every ``INDIConfig`` option: the filters, ``u0_delay``, ``measured_acceleration``) and the
+ANSC law (every ``ANSCGains`` and ``NetworkConfig`` option) on CPython before 3.12: ANSC's
+Python sums floats with the builtin ``sum``, which 3.12 made a compensated sum, and the
+kernel restates 3.11's left-to-right one. A law of another type, with an attribute the kernel
+does not list, ANDI's ``engage_on_convergence``, or changed Python source
+(``VERIFIED_SOURCE``) runs in Python.
 """
 
 from __future__ import annotations
 
 import functools
 import struct
+import sys
 from dataclasses import fields
 
 from ..common import atmosphere
 from ..common.kernels import import_kernel, isa_parameters, select_kernel, shape_reason, source_fingerprint, unsupported
-from . import andi, common, indi, onboard_model, pi, rotational
-from .andi import GUARDED, ANDILaw, EffectivenessGuard, GuardConfig
+from . import andi, ansc, common, indi, inversion_error, onboard_model, pi, rotational
+from .andi import GUARDED, MOMENT_ESTIMATES, ANDILaw, EffectivenessGuard, GuardConfig
+from .ansc import AXIS_SURFACES, ANSCGains, ANSCLaw, NetworkConfig
 from .common import CommonConfig, RateLaw
 from .indi import INDIConfig, INDILaw
-from .onboard_model import OnboardModel
+from .inversion_error import InversionError
+from .onboard_model import DA, DE, DR, OnboardModel, RateDifference
 from .pi import PIGains, PILaw
 from .rotational import RateLoopGains
 
 KERNEL = import_kernel(__package__, "controller_kernel")
 """The compiled module, or why it is missing (``common.kernels.import_kernel``)."""
-VERIFIED_SOURCE = "b50195fba177b14ed444ad10f33ca622812d95ede8a02e84c45c170530cb38d0"
+VERIFIED_SOURCE = "ae9b19141965fb71ad52b297f0d301986326c6242609770bf60904ab25d2cf8c"
 """sha256 of the Python source files controller_kernel.c restates (common.py, pi.py,
-rotational.py, andi.py, indi.py, onboard_model.py and common/atmosphere.py,
+rotational.py, andi.py, indi.py, ansc.py, inversion_error.py, onboard_model.py and
+common/atmosphere.py,
 ``python_source_fingerprint``); the compiled path runs only while they match
 (tests/test_compiled_controllers.py checks it)."""
-LAWS = {PILaw: 0.0, ANDILaw: 1.0, INDILaw: 2.0}
+LAWS = {PILaw: 0.0, ANDILaw: 1.0, INDILaw: 2.0, ANSCLaw: 3.0}
 """The law types the kernel implements, with their code in the parameter block (P_LAW)."""
 _RATE_LAW_ATTRIBUTES = frozenset({
     "config", "aircraft", "de_lim", "da_lim", "dr_lim", "started", "_reset_prev", "_h", "_g_cmd", "_g_beta",
@@ -50,7 +57,10 @@ _ATTRIBUTES = {
                                      "engage_at", "_conv_ref", "_conv_since", "_int_sign", "_cmd"},
     INDILaw: _RATE_LAW_ATTRIBUTES | {"gains", "indi", "model", "_coef", "_coef_h", "xf", "_u_hist",
                                      "_effectiveness", "_w_prev", "wdot0", "u0"},
+    ANSCLaw: _RATE_LAW_ATTRIBUTES | {"gains", "network", "model", "derivatives", "_axis_limits", "_axis_gains",
+                                     "weights", "s", "nu_nn", "nu_s", "nu", "prediction_error", "inversion_error"},
 }
+_INVERSION_ERROR_ATTRIBUTES = frozenset({"_difference", "_prev", "delta"})
 _GUARD_ATTRIBUTES = frozenset({"config", "priors", "accepted", "rejections", "_bounds"})
 _CONFIG_FIELDS = {CommonConfig: ("tau_cmd", "tau_beta", "k_beta", "ki_beta", "beta_feedforward",
                                  "turn_coordination"),
@@ -58,14 +68,19 @@ _CONFIG_FIELDS = {CommonConfig: ("tau_cmd", "tau_beta", "k_beta", "ki_beta", "be
                   RateLoopGains: ("kp_p", "ki_p", "kp_q", "ki_q", "kp_r", "ki_r", "feedforward"),
                   GuardConfig: ("floor", "ceiling", "cross_ratio"),
                   INDIConfig: ("Cl_da", "Cl_dr", "Cm_de", "Cn_da", "Cn_dr", "filter_wn", "filter_zeta", "u0_delay",
-                               "measured_acceleration")}
+                               "measured_acceleration"),
+                  ANSCGains: ("K_p", "K_q", "K_r", "h_p", "h_q", "h_r", "eps_p", "eps_q", "eps_r", "gamma_p", "gamma_q",
+                              "gamma_r", "eta_p", "eta_q", "eta_r", "compensation", "composite", "k_eps_p", "k_eps_q",
+                              "k_eps_r", "eps_dead"),
+                  NetworkConfig: ("width", "bias", "p_scale", "q_scale", "r_scale", "beta_scale", "pdot_scale",
+                                  "qdot_scale")}
 """The fields of each configuration the kernel reads (PIGains and RateLoopGains in the order of
 its parameter block); a configuration with other fields runs in Python."""
 
 
 def python_source_fingerprint() -> str | None:
     """The fingerprint of the Python code the kernel restates (None: source unreadable)."""
-    return source_fingerprint(common, pi, rotational, andi, indi, onboard_model, atmosphere)
+    return source_fingerprint(common, pi, rotational, andi, indi, ansc, inversion_error, onboard_model, atmosphere)
 
 
 _FINGERPRINT = python_source_fingerprint()
@@ -76,10 +91,28 @@ def _configuration_reason(law: RateLaw) -> str | None:
     configs = [law.config, law.gains] + ([law.pi_gains, law.guard.config] if isinstance(law, ANDILaw) else [])
     if isinstance(law, INDILaw):
         configs.append(law.indi)
+    if isinstance(law, ANSCLaw):
+        configs.append(law.network)
     for config in configs:
         names = _CONFIG_FIELDS.get(type(config))
         if names is None or {f.name for f in fields(config)} != set(names):
             return f"configuration {type(config).__name__}"
+    return None
+
+
+def _ansc_reason(law: ANSCLaw) -> str | None:
+    """Why the kernel cannot step the ANSC law ``law`` beyond its attributes (None: it can)."""
+    if sys.version_info >= (3, 12):
+        return "Python 3.12 or later (sum() of floats is compensated; the kernel restates 3.11's sum)"
+    if (DE, DA, DR) != (0, 1, 2) or AXIS_SURFACES != (DA, DE, DR):
+        return "surface order"
+    error = law.inversion_error
+    if type(error) is not InversionError or set(vars(error)) != _INVERSION_ERROR_ATTRIBUTES:
+        return f"inversion error {type(error).__name__}"
+    if type(error._difference) is not RateDifference or set(vars(error._difference)) != {"previous"}:
+        return "inversion error's rate difference"
+    if [len(w) for w in law.weights] != [8, 6, 8]:
+        return "network sizes"
     return None
 
 
@@ -91,13 +124,17 @@ def unsupported_reason(law: RateLaw) -> str | None:
     reason = shape_reason(law, kind, _ATTRIBUTES[kind], "law")
     if reason is not None:
         return reason
-    if not law.reads_reset:
-        return "a law without the reset input"
+    if law.reads_reset != (kind is not ANSCLaw):        # ANSC alone has no reset input
+        return f"reads_reset {law.reads_reset}"
     reason = _configuration_reason(law)
     if reason is not None:
         return reason
-    if kind in (ANDILaw, INDILaw) and type(law.model) is not OnboardModel:
+    if kind in (ANDILaw, INDILaw, ANSCLaw) and type(law.model) is not OnboardModel:
         return f"on-board model {type(law.model).__name__}"
+    if kind is ANSCLaw:
+        reason = _ansc_reason(law)
+        if reason is not None:
+            return reason
     if kind is ANDILaw:
         if type(law.guard) is not EffectivenessGuard or set(vars(law.guard)) - _GUARD_ATTRIBUTES:
             return f"guard {type(law.guard).__name__}"
@@ -109,12 +146,15 @@ def unsupported_reason(law: RateLaw) -> str | None:
 
 
 def _rate_loop_parameters(law: RateLaw) -> list[float]:
-    """The rate-loop gains and the on-board model of an inversion law (ANDI, INDI; zeros for
-    the PI law: never read)."""
-    if not isinstance(law, (ANDILaw, INDILaw)):
-        return [0.0] * (7 + 7)
-    g, m = law.gains, law.model
-    gains = [g.kp_p, g.ki_p, g.kp_q, g.ki_q, g.kp_r, g.ki_r, 1.0 if g.feedforward else 0.0]
+    """The rate-loop gains (ANDI, INDI) and the on-board model (ANDI, INDI, ANSC) of an
+    inversion law (zeros where a law has none: never read)."""
+    gains = [0.0] * 7
+    if isinstance(law, (ANDILaw, INDILaw)):
+        g = law.gains
+        gains = [g.kp_p, g.ki_p, g.kp_q, g.ki_q, g.kp_r, g.ki_r, 1.0 if g.feedforward else 0.0]
+    if not isinstance(law, (ANDILaw, INDILaw, ANSCLaw)):
+        return gains + [0.0] * 7
+    m = law.model
     return gains + [m.S, m.b, m.c, m.Ixx, m.Iyy, m.Izz, m.Ixz]
 
 
@@ -137,24 +177,41 @@ def _indi_parameters(law: RateLaw) -> list[float]:
     return [*law._effectiveness, c.filter_wn, c.filter_zeta, 1.0 if c.measured_acceleration else 0.0]
 
 
+def _ansc_parameters(law: RateLaw) -> list[float]:
+    """The ANSC part of the parameter block: the per-axis gains, the switches, the network,
+    the inverse inertia, the axes' surface limits and indices and the data file's derivatives
+    (zeros for the other laws: never read)."""
+    if not isinstance(law, ANSCLaw):
+        return [0.0] * (18 + 3 + 8 + 9 + 6 + 3 + 16)
+    g, n = law.gains, law.network
+    gains = [value for axis in law._axis_gains for value in axis]
+    switches = [1.0 if g.compensation else 0.0, 1.0 if g.composite else 0.0, g.eps_dead]
+    network = [getattr(n, name) for name in _CONFIG_FIELDS[NetworkConfig]]
+    inverse = [value for row in law.model.inertia_inverse for value in row]
+    limits = [value for pair in law._axis_limits for value in pair]
+    derivatives = [getattr(law.derivatives, name) for name in MOMENT_ESTIMATES]
+    return gains + switches + network + inverse + limits + list(AXIS_SURFACES) + derivatives
+
+
 def kernel_parameters(law: RateLaw) -> bytes:
     """The kernel's parameter block of ``law``: every constant its step reads, in the order of
     controller_kernel.c's enum."""
     c = law.config
-    frame = [LAWS[type(law)], c.tau_cmd, c.tau_beta, c.k_beta, c.ki_beta, 1.0 if c.beta_feedforward else 0.0,
-             1.0 if c.turn_coordination else 0.0, atmosphere.G0, common.V_MIN, *law.de_lim, *law.da_lim, *law.dr_lim]
+    frame = [LAWS[type(law)], 1.0 if law.reads_reset else 0.0, c.tau_cmd, c.tau_beta, c.k_beta, c.ki_beta,
+             1.0 if c.beta_feedforward else 0.0, 1.0 if c.turn_coordination else 0.0, atmosphere.G0, common.V_MIN,
+             *law.de_lim, *law.da_lim, *law.dr_lim]
     pi_gains = law.pi_gains if isinstance(law, ANDILaw) else law.gains if isinstance(law, PILaw) else None
     gains = [0.0 if pi_gains is None else getattr(pi_gains, name) for name in _CONFIG_FIELDS[PIGains]]
     air = isa_parameters()
     values = [float(v) for v in frame + gains + _rate_loop_parameters(law) + _andi_parameters(law)
-              + _indi_parameters(law) + air]
+              + _indi_parameters(law) + _ansc_parameters(law) + air]
     return struct.pack(f"{len(values)}d", *values)
 
 
 def compiled_law(law: RateLaw, enabled: bool = True) -> RateLaw:
     """``law``, stepping in the compiled kernel when it is enabled, available and implements
     ``law`` (its ``step`` then is the kernel's), else unchanged (``common.kernels``). A law
-    type the kernel has no step for (not in ``LAWS``: SAMI, ANSC, ...) is unchanged in every mode,
+    type the kernel has no step for (not in ``LAWS``: SAMI, H2, RFCS) is unchanged in every mode,
     ``FTFC_KERNELS=compiled`` included: it has no compiled path to require."""
     if type(law) not in LAWS:
         return law

@@ -2,9 +2,12 @@
  * filters, the sideslip outer loop, the limits and the anti-windup integrators) with the
  * surfaces of PILaw (pi.py), of ANDILaw (andi.py: the PI fallback, the engagement by time,
  * the virtual control of rotational.py, the guarded inversion of the on-board model of
- * onboard_model.py) or of INDILaw (indi.py: the low-pass filters of the rate differences or
+ * onboard_model.py), of INDILaw (indi.py: the low-pass filters of the rate differences or
  * the measured accelerations and of the delayed measured positions, with their ZOH
- * coefficients, and the incremental inversion).
+ * coefficients, and the incremental inversion) or of ANSCLaw (ansc.py: the RBF features, the
+ * sliding and network terms, the inversion of OnboardModel.accel_terms, the measured
+ * inversion error of inversion_error.py and the weight updates; Python 3.11's sum(), see
+ * compiled.py).
  *
  * A statement of that Python code in C, operation for operation in the same order, so that
  * with -O2 -fno-fast-math -ffp-contract=off and the same libm (exp, sin, cos, pow, sqrt, log2,
@@ -13,8 +16,9 @@
  * typed here.
  *
  * The state stays the law object's: the kernel reads and writes the law's attributes (its
- * instance dict, the names of common.py, andi.py and indi.py; INDI's position history is the
- * law's deque, appended to by its own append) and the guard's, so everything that reads a law
+ * instance dict, the names of common.py, andi.py, indi.py and ansc.py; INDI's position history
+ * is the law's deque, appended to by its own append; ANSC's weights are the law's lists, its
+ * inversion error the law's InversionError) and the guard's, so everything that reads a law
  * (the FMU adapter, FMU state save/restore, tests) sees the Python law. Rare events call the
  * law's own Python methods: start (the first step) and reset_integrators.
  *
@@ -25,7 +29,7 @@
 #include <math.h>
 
 enum {
-    P_LAW, P_TAU_CMD, P_TAU_BETA, P_K_BETA, P_KI_BETA, P_BETA_FEEDFORWARD, P_TURN_COORDINATION, P_G0, P_V_MIN,
+    P_LAW, P_READS_RESET, P_TAU_CMD, P_TAU_BETA, P_K_BETA, P_KI_BETA, P_BETA_FEEDFORWARD, P_TURN_COORDINATION, P_G0, P_V_MIN,
     P_DE_LO, P_DE_HI, P_DA_LO, P_DA_HI, P_DR_LO, P_DR_HI,
     P_PI_KP_DA, P_PI_KI_DA, P_PI_KP_DE, P_PI_KI_DE, P_PI_KP_DR, P_PI_KI_DR,
     P_KP_P, P_KI_P, P_KP_Q, P_KI_Q, P_KP_R, P_KI_R, P_FEEDFORWARD,
@@ -35,10 +39,18 @@ enum {
     P_PRIOR_LDR, P_PRIOR_NDA, P_CROSS_RATIO,
     P_INDI_M_DE, P_INDI_L_DA, P_INDI_L_DR, P_INDI_N_DA, P_INDI_N_DR, P_FILTER_WN, P_FILTER_ZETA,
     P_MEASURED_ACCELERATION,
-    P_RHO0, P_LAPSE, P_T0, P_EXPONENT, P_H_TROPOPAUSE, P_RHO_TROPOPAUSE, P_K_STRATOSPHERE,
+    P_ANSC_GAINS, /* per axis p, q, r: K, h, eps, gamma, eta, k_eps */
+    P_ANSC_COMPENSATION = P_ANSC_GAINS + 18, P_ANSC_COMPOSITE, P_ANSC_EPS_DEAD,
+    P_NET_WIDTH, P_NET_BIAS, P_NET_P_SCALE, P_NET_Q_SCALE, P_NET_R_SCALE, P_NET_BETA_SCALE, P_NET_PDOT_SCALE,
+    P_NET_QDOT_SCALE,
+    P_INERTIA_INVERSE, /* 3 x 3, rows */
+    P_AXIS_LIMITS = P_INERTIA_INVERSE + 9, /* per axis: lo, hi of its surface */
+    P_AXIS_SURFACES = P_AXIS_LIMITS + 6, /* per axis: its surface's index in (de, da, dr) */
+    P_DERIVATIVES = P_AXIS_SURFACES + 3, /* the data file's 16, in the order of E_CL0 ... E_CNDR */
+    P_RHO0 = P_DERIVATIVES + 16, P_LAPSE, P_T0, P_EXPONENT, P_H_TROPOPAUSE, P_RHO_TROPOPAUSE, P_K_STRATOSPHERE,
     P_COUNT
 };
-enum { LAW_PI = 0, LAW_ANDI = 1, LAW_INDI = 2 };
+enum { LAW_PI = 0, LAW_ANDI = 1, LAW_INDI = 2, LAW_ANSC = 3 };
 
 /* The attribute names the kernel reads and writes (interned at import). */
 #define NAMES(X) \
@@ -49,7 +61,9 @@ enum { LAW_PI = 0, LAW_ANDI = 1, LAW_INDI = 2 };
     X(h) X(alpha) X(Cl_0) X(Cl_b) X(Cl_p) X(Cl_r) X(Cl_da) X(Cl_dr) X(Cm_0) X(Cm_a) X(Cm_q) X(Cm_de) \
     X(Cn_0) X(Cn_b) X(Cn_p) X(Cn_r) X(Cn_da) X(Cn_dr) \
     X(xf) X(_u_hist) X(_coef) X(_coef_h) X(_w_prev) X(wdot0) X(u0) X(append) X(de_m) X(da_m) X(dr_m) \
-    X(pdot) X(qdot) X(rdot)
+    X(pdot) X(qdot) X(rdot) \
+    X(weights) X(s) X(nu) X(nu_s) X(nu_nn) X(prediction_error) X(inversion_error) X(_difference) \
+    X(previous) X(_prev) X(delta)
 #define AS_ENUM(name) N_##name,
 #define AS_TEXT(name) #name,
 enum { NAMES(AS_ENUM) N_COUNT };
@@ -171,12 +185,23 @@ static double clip(double value, double lower, double upper)
     return value < lower ? lower : value > upper ? upper : value;
 }
 
-/* The reset edge and the step-size cache of RateLaw.step. */
+static int frame_reset(PyObject *law, PyObject *dict, PyObject *s);
+static int frame_step_size(const double *P, PyObject *dict, double h, double *g);
+
+/* The start, the reset edge and the step-size cache of RateLaw.step. */
 static int frame_begin(const double *P, PyObject *law, PyObject *dict, PyObject *s, double h, double *g)
 {
     int started = law_truth(dict, N_started);
     if (started < 0 || (!started && call_method(law, N_start, s) < 0))
         return -1;
+    if (P[P_READS_RESET] != 0.0 && frame_reset(law, dict, s) < 0)
+        return -1;
+    return frame_step_size(P, dict, h, g);
+}
+
+/* The reset edge: reset_integrators on a rising edge of the reset input. */
+static int frame_reset(PyObject *law, PyObject *dict, PyObject *s)
+{
     PyObject *reset = PyObject_GetAttr(s, name_object[N_reset]);
     if (reset == NULL)
         return -1;
@@ -185,8 +210,12 @@ static int frame_begin(const double *P, PyObject *law, PyObject *dict, PyObject 
         Py_DECREF(reset);
         return -1;
     }
-    if (law_set_object(dict, N__reset_prev, reset) < 0)
-        return -1;
+    return law_set_object(dict, N__reset_prev, reset);
+}
+
+/* The step-size cache: the command filters' gains g (recomputed when h changed). */
+static int frame_step_size(const double *P, PyObject *dict, double h, double *g)
+{
     double h_cached;
     if (law_get(dict, N__h, &h_cached) < 0)
         return -1;
@@ -348,6 +377,30 @@ static const int INVERT_INPUTS[E_COUNT] = {N_Cl_0, N_Cl_b, N_Cl_p, N_Cl_r, N_Cl_
                                            N_Cm_q, N_Cm_de, N_Cn_0, N_Cn_b, N_Cn_p, N_Cn_r, N_Cn_da, N_Cn_dr,
                                            N_V, N_h, N_alpha, N_beta, N_p, N_q, N_r};
 
+/* OnboardModel.required_moments: I v + w x I w - M_x [N m] from the derivatives d (E_CL0 ...
+ * E_CNDR) at V (at least V_MIN), alpha, beta, p, q, r and qS, with the caller's pitch damping. */
+static void required_moments(const double *P, const double *d, double V, double alpha, double beta, double p,
+                             double q, double r, double qS, const double *v, double pitch_damping, double *out)
+{
+    const double Ixx = P[P_IXX], Iyy = P[P_IYY], Izz = P[P_IZZ], Ixz = P[P_IXZ], b = P[P_B], c = P[P_C];
+    const double ph = p * b / (2.0 * V), rh = r * b / (2.0 * V);
+    const double hx = Ixx * p - Ixz * r, hy = Iyy * q, hz = -Ixz * p + Izz * r;
+    out[0] = Ixx * v[0] - Ixz * v[2] + (q * hz - r * hy)
+             - qS * b * (d[E_CL0] + d[E_CLB] * beta + d[E_CLP] * ph + d[E_CLR] * rh);
+    out[1] = Iyy * v[1] + (r * hx - p * hz) - qS * c * (d[E_CM0] + d[E_CMA] * alpha + pitch_damping);
+    out[2] = -Ixz * v[0] + Izz * v[2] + (p * hy - q * hx)
+             - qS * b * (d[E_CN0] + d[E_CNB] * beta + d[E_CNP] * ph + d[E_CNR] * rh);
+}
+
+/* onboard_model.py solve_lateral: [[l_a, l_r], [n_a, n_r]] [da, dr] = [k_l, k_n], Cramer's rule. */
+static void solve_lateral(double l_a, double l_r, double n_a, double n_r, double k_l, double k_n, double *da,
+                          double *dr)
+{
+    const double det = l_a * n_r - l_r * n_a;
+    *da = (k_l * n_r - l_r * k_n) / det;
+    *dr = (l_a * k_n - n_a * k_l) / det;
+}
+
 /* ANDILaw.invert with OnboardModel.condition / required_moments and solve_lateral: 1 when u
  * is finite, 0 when not, -1 with an exception set. */
 static int andi_invert(const double *P, Guard *g, const double *d, const double *v, double *u)
@@ -356,16 +409,10 @@ static int andi_invert(const double *P, Guard *g, const double *d, const double 
     if (V < P[P_V_MIN])
         V = P[P_V_MIN];
     const double qS = 0.5 * isa_density(P + P_RHO0, d[E_H]) * V * V * P[P_S];
-    const double p = d[E_P], q = d[E_Q], r = d[E_R], alpha = d[E_ALPHA], beta = d[E_BETA];
-    const double Ixx = P[P_IXX], Iyy = P[P_IYY], Izz = P[P_IZZ], Ixz = P[P_IXZ], b = P[P_B], c = P[P_C];
-    const double pitch_damping = d[E_CMQ] * q * c / V;
-    const double ph = p * b / (2.0 * V), rh = r * b / (2.0 * V);
-    const double hx = Ixx * p - Ixz * r, hy = Iyy * q, hz = -Ixz * p + Izz * r;
-    const double dL = Ixx * v[0] - Ixz * v[2] + (q * hz - r * hy)
-                      - qS * b * (d[E_CL0] + d[E_CLB] * beta + d[E_CLP] * ph + d[E_CLR] * rh);
-    const double dM = Iyy * v[1] + (r * hx - p * hz) - qS * c * (d[E_CM0] + d[E_CMA] * alpha + pitch_damping);
-    const double dN = -Ixz * v[0] + Izz * v[2] + (p * hy - q * hx)
-                      - qS * b * (d[E_CN0] + d[E_CNB] * beta + d[E_CNP] * ph + d[E_CNR] * rh);
+    const double q = d[E_Q], b = P[P_B], c = P[P_C];
+    double moments[3];
+    required_moments(P, d, V, d[E_ALPHA], d[E_BETA], d[E_P], q, d[E_R], qS, v, d[E_CMQ] * q * c / V, moments);
+    const double dL = moments[0], dM = moments[1], dN = moments[2];
     const double m_de = guard_primary(P, g, 1, d[E_CMDE]);
     const double l_da = guard_primary(P, g, 0, d[E_CLDA]);
     const double n_dr = guard_primary(P, g, 2, d[E_CNDR]);
@@ -380,9 +427,8 @@ static int andi_invert(const double *P, Guard *g, const double *d, const double 
     }
     const double de = dM / (qS * c * m_de);
     const double qSb = qS * b;
-    const double k_l = dL / qSb, k_n = dN / qSb;
-    const double det = l_da * n_dr - l_dr * n_da;
-    const double da = (k_l * n_dr - l_dr * k_n) / det, dr = (l_da * k_n - n_da * k_l) / det;
+    double da, dr;
+    solve_lateral(l_da, l_dr, n_da, n_dr, dL / qSb, dN / qSb, &da, &dr);
     if (!(fabs(de) < INFINITY && fabs(da) < INFINITY && fabs(dr) < INFINITY))
         return 0;
     u[0] = de, u[1] = da, u[2] = dr;
@@ -608,22 +654,317 @@ static int indi_surfaces(const double *P, PyObject *dict, PyObject *s, const Fra
     const double Ixz = P[P_IXZ];
     const double iL = P[P_IXX] * x - Ixz * z, iM = P[P_IYY] * y, iN = -Ixz * x + P[P_IZZ] * z;
     const double qSb = qS * P[P_B];
-    const double l_a = P[P_INDI_L_DA], l_r = P[P_INDI_L_DR], n_a = P[P_INDI_N_DA], n_r = P[P_INDI_N_DR];
-    const double k_l = iL / qSb, k_n = iN / qSb;
-    const double det = l_a * n_r - l_r * n_a;
-    const double da = (k_l * n_r - l_r * k_n) / det, dr = (l_a * k_n - n_a * k_l) / det;
+    double da, dr;
+    solve_lateral(P[P_INDI_L_DA], P[P_INDI_L_DR], P[P_INDI_N_DA], P[P_INDI_N_DR], iL / qSb, iN / qSb, &da, &dr);
     u[0] = u0[0] + iM / (qS * P[P_C]) / P[P_INDI_M_DE];
     u[1] = u0[1] + da;
     u[2] = u0[2] + dr;
     return 0;
 }
 
-/* The unlimited surfaces u of the law's _surfaces (PI, ANDI or INDI). */
+/* ---------------------------------------------------------------- ANSC (ansc.py) */
+
+enum { NET_P = 8, NET_Q = 6, NET_R = 8, NET_MAX = 8 };     /* units per axis: 2 + 2 len(NETWORK_INPUTS[i]) */
+static const int NET_UNITS[3] = {NET_P, NET_Q, NET_R};
+
+/* ansc.py rbf_features of n inputs x: [bias, g(0), g(+e1), g(-e1), ...] (sum() as Python 3.11's). */
+static void rbf_features(const double *x, int n, double width, double bias, double *zeta)
+{
+    const double k = 0.5 / (width * width);
+    double r2 = 0.0;
+    for (int i = 0; i < n; i++)
+        r2 += x[i] * x[i];
+    zeta[0] = bias;
+    zeta[1] = exp(-k * r2);
+    for (int i = 0; i < n; i++) {
+        zeta[2 + 2 * i] = exp(-k * (r2 - 2.0 * x[i] + 1.0));
+        zeta[3 + 2 * i] = exp(-k * (r2 + 2.0 * x[i] + 1.0));
+    }
+}
+
+/* ANSCLaw.features: zeta per axis from p, q, r, beta and the filtered commands' rates. */
+static void ansc_features(const double *P, const Frame *f, const double *in, double zeta[3][NET_MAX])
+{
+    const double p = in[S_P] / P[P_NET_P_SCALE], q = in[S_Q] / P[P_NET_Q_SCALE], r = in[S_R] / P[P_NET_R_SCALE];
+    const double beta = in[S_BETA] / P[P_NET_BETA_SCALE];
+    const double roll[3] = {p, f->pdot_c / P[P_NET_PDOT_SCALE], beta}, pitch[2] = {q, f->qdot_c / P[P_NET_QDOT_SCALE]};
+    const double yaw[3] = {r, beta, p};
+    rbf_features(roll, 3, P[P_NET_WIDTH], P[P_NET_BIAS], zeta[0]);
+    rbf_features(pitch, 2, P[P_NET_WIDTH], P[P_NET_BIAS], zeta[1]);
+    rbf_features(yaw, 3, P[P_NET_WIDTH], P[P_NET_BIAS], zeta[2]);
+}
+
+/* OnboardModel.accel_terms on the data file's derivatives: a(x) and b(x) (rows p, q, r). */
+static void accel_terms(const double *P, double V, double alpha, double beta, double p, double q, double r, double h,
+                        double *a, double b[3][3])
+{
+    const double *d = P + P_DERIVATIVES, *inv = P + P_INERTIA_INVERSE;
+    if (V < P[P_V_MIN])
+        V = P[P_V_MIN];
+    const double qS = 0.5 * isa_density(P + P_RHO0, h) * V * V * P[P_S];
+    const double zero[3] = {0.0, 0.0, 0.0};
+    double need[3];
+    required_moments(P, d, V, alpha, beta, p, q, r, qS, zero, d[E_CMQ] * (q * P[P_C] / V), need);
+    const double m[3] = {-need[0], -need[1], -need[2]};
+    const double G[3][3] = {{0.0, qS * P[P_B] * d[E_CLDA], qS * P[P_B] * d[E_CLDR]},
+                            {qS * P[P_C] * d[E_CMDE], 0.0, 0.0},
+                            {0.0, qS * P[P_B] * d[E_CNDA], qS * P[P_B] * d[E_CNDR]}};
+    for (int i = 0; i < 3; i++) {
+        a[i] = 0.0 + inv[3 * i] * m[0] + inv[3 * i + 1] * m[1] + inv[3 * i + 2] * m[2];
+        for (int j = 0; j < 3; j++)
+            b[i][j] = 0.0 + inv[3 * i] * G[0][j] + inv[3 * i + 1] * G[1][j] + inv[3 * i + 2] * G[2][j];
+    }
+}
+
+/* A law attribute that must be a list of n floats (read into out when out is not NULL). */
+static PyObject *law_list(PyObject *dict, int name, Py_ssize_t n, double *out)
+{
+    PyObject *list = PyDict_GetItemWithError(dict, name_object[name]);
+    if (list == NULL || !PyList_Check(list) || PyList_GET_SIZE(list) != n) {
+        if (!PyErr_Occurred())
+            PyErr_Format(PyExc_TypeError, "controller_kernel: the law's %s must be a list of %zd", NAME_TEXT[name], n);
+        return NULL;
+    }
+    return (out != NULL && read_doubles(list, out, n, NAME_TEXT[name]) < 0) ? NULL : list;
+}
+
+/* The sliding and network terms and the pseudo-controls nu of ANSCLaw._surfaces (nu_s and
+ * nu_nn overwritten in place, s and nu new lists, as the Python law). */
+static int ansc_pseudo_controls(const double *P, PyObject *dict, const Frame *f, const double *e,
+                                double zeta[3][NET_MAX], double weights[3][NET_MAX], double *sv, double *nu,
+                                double *nu_nn)
+{
+    PyObject *nu_s_list = law_list(dict, N_nu_s, 3, NULL), *nu_nn_list = law_list(dict, N_nu_nn, 3, NULL);
+    if (nu_s_list == NULL || nu_nn_list == NULL)
+        return -1;
+    const double ff[3] = {f->pdot_c, f->qdot_c, 0.0};
+    const int on = P[P_ANSC_COMPENSATION] != 0.0;
+    for (int i = 0; i < 3; i++) {
+        const double *G = P + P_ANSC_GAINS + 6 * i;      /* K, h, eps */
+        sv[i] = -e[i];
+        double nu_s = 0.0, network = 0.0;
+        if (on) {
+            const double x = sv[i] / G[2];
+            nu_s = -G[1] * (x < -1.0 ? -1.0 : x > 1.0 ? 1.0 : x);
+            double sum = 0.0;
+            for (int k = 0; k < NET_UNITS[i]; k++)
+                sum += weights[i][k] * zeta[i][k];
+            network = -sum;
+        }
+        nu_nn[i] = network;
+        if (law_set_list_item(nu_s_list, i, nu_s) < 0 || law_set_list_item(nu_nn_list, i, network) < 0)
+            return -1;
+        nu[i] = ff[i] - G[0] * sv[i] + nu_s + network;
+    }
+    return (law_set_object(dict, N_s, new_floats(sv, 3, 0)) < 0 || law_set_object(dict, N_nu, new_floats(nu, 3, 0)) < 0)
+               ? -1 : 0;
+}
+
+/* The network weights (a list of three lists) into w, or back from w (write 1). */
+static int ansc_weights(PyObject *dict, double w[3][NET_MAX], int write)
+{
+    PyObject *all = law_list(dict, N_weights, 3, NULL);
+    if (all == NULL)
+        return -1;
+    for (int i = 0; i < 3; i++) {
+        PyObject *list = PyList_GET_ITEM(all, i);
+        if (!PyList_Check(list) || PyList_GET_SIZE(list) != NET_UNITS[i]) {
+            PyErr_SetString(PyExc_TypeError, "controller_kernel: the law's weights must be lists of 8, 6, 8");
+            return -1;
+        }
+        for (int k = 0; k < NET_UNITS[i]; k++) {
+            if (write ? law_set_list_item(list, k, w[i][k]) < 0
+                      : (w[i][k] = PyFloat_AsDouble(PyList_GET_ITEM(list, k)), w[i][k] == -1.0 && PyErr_Occurred()))
+                return -1;
+        }
+    }
+    return 0;
+}
+
+/* An attribute of the instance dict `dict` (a borrowed reference; NULL with an exception set). */
+static PyObject *dict_item(PyObject *dict, int name)
+{
+    PyObject *value = PyDict_GetItemWithError(dict, name_object[name]);
+    if (value == NULL && !PyErr_Occurred())
+        PyErr_Format(PyExc_AttributeError, "controller_kernel: no attribute %s", NAME_TEXT[name]);
+    return value;
+}
+
+/* a and b as the Python law's lists (a list of 3, a list of 3 lists of 3). */
+static PyObject *model_lists(const double *a, double b[3][3], PyObject **b_list)
+{
+    *b_list = PyList_New(3);
+    for (int i = 0; *b_list != NULL && i < 3; i++) {
+        PyObject *row = new_floats(b[i], 3, 0);
+        if (row == NULL)
+            Py_CLEAR(*b_list);
+        else
+            PyList_SET_ITEM(*b_list, i, row);
+    }
+    return *b_list == NULL ? NULL : new_floats(a, 3, 0);
+}
+
+/* RateDifference.update of the inversion error: (w - previous) / h into wdot, 1 if there was a
+ * previous sample, 0 if not; previous becomes list(w). */
+static int rate_difference(PyObject *difference, PyObject *s, double h, double *wdot)
+{
+    PyObject *dict = PyObject_GenericGetDict(difference, NULL);
+    if (dict == NULL)
+        return -1;
+    double w[3], before[3];
+    PyObject *previous = dict_item(dict, N_previous), *rates = input_tuple(s, RATES, w);
+    PyObject *list = rates == NULL ? NULL : PySequence_List(rates);
+    Py_XDECREF(rates);
+    int status = (previous == NULL || list == NULL) ? -1 : previous == Py_None ? 0 : 1;
+    if (status == 1 && read_doubles(previous, before, 3, "previous") < 0)
+        status = -1;
+    if (status >= 0 && law_set_object(dict, N_previous, list) < 0)
+        status = -1;
+    else if (status < 0)
+        Py_XDECREF(list);
+    for (int i = 0; status == 1 && i < 3; i++)
+        wdot[i] = (w[i] - before[i]) / h;
+    Py_DECREF(dict);
+    return status;
+}
+
+/* The previous step's (u_m, a, b) out of InversionError._prev into u0, a0, b0. */
+static int inversion_previous(PyObject *prev, double *u0, double *a0, double b0[3][3])
+{
+    if (!PyTuple_Check(prev) || PyTuple_GET_SIZE(prev) != 3) {
+        PyErr_SetString(PyExc_TypeError, "controller_kernel: InversionError._prev must be (u_m, a, b)");
+        return -1;
+    }
+    PyObject *b = PyTuple_GET_ITEM(prev, 2);
+    if (read_doubles(PyTuple_GET_ITEM(prev, 0), u0, 3, "_prev u_m") < 0
+        || read_doubles(PyTuple_GET_ITEM(prev, 1), a0, 3, "_prev a") < 0 || !PyList_Check(b) || PyList_GET_SIZE(b) != 3) {
+        if (!PyErr_Occurred())
+            PyErr_SetString(PyExc_TypeError, "controller_kernel: InversionError._prev b must be 3 lists");
+        return -1;
+    }
+    for (int i = 0; i < 3; i++)
+        if (read_doubles(PyList_GET_ITEM(b, i), b0[i], 3, "_prev b") < 0)
+            return -1;
+    return 0;
+}
+
+/* InversionError.update: Delta of the step that ended now into delta (1), or 0 at the first
+ * calls; its state (_difference, _prev, delta) updated as the Python object's. */
+static int inversion_error(PyObject *error, PyObject *s, const double *a, double b[3][3], double h, double *delta)
+{
+    PyObject *dict = PyObject_GenericGetDict(error, NULL);
+    if (dict == NULL)
+        return -1;
+    double wdot[3], u_m[3], u0[3], a0[3], b0[3][3];
+    PyObject *difference = dict_item(dict, N__difference);
+    int status = difference == NULL ? -1 : rate_difference(difference, s, h, wdot);
+    PyObject *positions = status < 0 ? NULL : input_tuple(s, POSITIONS, u_m), *b_list = NULL;
+    PyObject *a_list = positions == NULL ? NULL : model_lists(a, b, &b_list);
+    PyObject *prev = a_list == NULL ? NULL : dict_item(dict, N__prev);
+    if (prev == NULL) {
+        Py_XDECREF(positions), Py_XDECREF(a_list), Py_XDECREF(b_list);
+        Py_DECREF(dict);
+        return -1;
+    }
+    Py_INCREF(prev);
+    if (status == 1 && prev != Py_None && inversion_previous(prev, u0, a0, b0) < 0)
+        status = -1;
+    PyObject *now = PyTuple_Pack(3, positions, a_list, b_list);
+    Py_DECREF(positions), Py_DECREF(a_list), Py_DECREF(b_list);
+    if (law_set_object(dict, N__prev, now) < 0)
+        status = -1;
+    if (status == 1 && prev != Py_None) {
+        for (int i = 0; i < 3; i++) {
+            double sum = 0.0;
+            for (int j = 0; j < 3; j++)
+                sum += (b0[i][j] + b[i][j]) * u0[j];
+            delta[i] = wdot[i] - (0.5 * (a0[i] + a[i]) + 0.5 * sum);
+        }
+        if (law_set_object(dict, N_delta, new_floats(delta, 3, 1)) < 0)
+            status = -1;
+    } else if (status == 1) {
+        status = 0;
+    }
+    Py_DECREF(prev);
+    Py_DECREF(dict);
+    return status;
+}
+
+/* ANSCLaw._prediction_errors: eps = Delta + nu_nn (prediction_error), zeros when composite
+ * learning is off or before the first complete step. */
+static int ansc_prediction_errors(const double *P, PyObject *dict, PyObject *s, const double *a, double b[3][3],
+                                  double h, const double *nu_nn, double *eps)
+{
+    eps[0] = eps[1] = eps[2] = 0.0;
+    if (P[P_ANSC_COMPOSITE] == 0.0)
+        return 0;
+    PyObject *error = dict_item(dict, N_inversion_error);
+    double delta[3];
+    const int status = error == NULL ? -1 : inversion_error(error, s, a, b, h, delta);
+    if (status <= 0)
+        return status;
+    for (int i = 0; i < 3; i++)
+        eps[i] = delta[i] + nu_nn[i];
+    return law_set_object(dict, N_prediction_error, new_floats(eps, 3, 0));
+}
+
+/* ANSCLaw._learn with weight_update: each axis's Euler step, frozen while its surface is
+ * beyond a limit and the update would push it further. */
+static void ansc_learn(const double *P, double zeta[3][NET_MAX], const double *sv, const double *eps, const double *u,
+                       double b[3][3], double h, double weights[3][NET_MAX])
+{
+    const double width = P[P_ANSC_EPS_DEAD];
+    for (int i = 0; i < 3; i++) {
+        const double *G = P + P_ANSC_GAINS + 6 * i, gamma = G[3], eta = G[4], k_eps = G[5], si = sv[i];
+        const double x = eps[i], eps_i = x > width ? x - width : x < -width ? x + width : 0.0;
+        const double lo = P[P_AXIS_LIMITS + 2 * i], hi = P[P_AXIS_LIMITS + 2 * i + 1];
+        const int j = (int)P[P_AXIS_SURFACES + i];
+        const double excess = u[j] > hi ? u[j] - hi : u[j] < lo ? u[j] - lo : 0.0;
+        if (excess != 0.0) {
+            const double drive = si + k_eps * eps_i, sign = drive > 0.0 ? 1.0 : drive < 0.0 ? -1.0 : 0.0;
+            const double d_surface = -gamma * sign / b[i][j];
+            if (d_surface * excess > 0.0)
+                continue;
+        }
+        const double g = gamma * h, leak = eta * fabs(si), drive = si + k_eps * eps_i;
+        for (int k = 0; k < NET_UNITS[i]; k++)
+            weights[i][k] += g * (zeta[i][k] * drive - leak * weights[i][k]);
+    }
+}
+
+/* ANSCLaw._surfaces: the pseudo-controls, the inversion of the data file's model, the learning. */
+static int ansc_surfaces(const double *P, PyObject *dict, PyObject *s, const Frame *f, const double *in,
+                         const double *e, double h, double *u)
+{
+    double zeta[3][NET_MAX], weights[3][NET_MAX], sv[3], nu[3], nu_nn[3], a[3], b[3][3], eps[3], air[2];
+    static const int AIR[2] = {N_alpha, N_h};
+    const int on = P[P_ANSC_COMPENSATION] != 0.0;
+    if (on) {
+        ansc_features(P, f, in, zeta);
+        if (ansc_weights(dict, weights, 0) < 0)
+            return -1;
+    }
+    if (ansc_pseudo_controls(P, dict, f, e, zeta, weights, sv, nu, nu_nn) < 0 || inputs_get(s, AIR, air, 2) < 0)
+        return -1;
+    accel_terms(P, in[S_V], air[0], in[S_BETA], in[S_P], in[S_Q], in[S_R], air[1], a, b);
+    solve_lateral(b[0][1], b[0][2], b[2][1], b[2][2], nu[0] - a[0], nu[2] - a[2], &u[1], &u[2]);
+    u[0] = (nu[1] - a[1]) / b[1][0];
+    if (!on)
+        return 0;
+    if (ansc_prediction_errors(P, dict, s, a, b, h, nu_nn, eps) < 0)
+        return -1;
+    ansc_learn(P, zeta, sv, eps, u, b, h, weights);
+    return ansc_weights(dict, weights, 1);
+}
+
+/* The unlimited surfaces u of the law's _surfaces (PI, ANDI, INDI or ANSC). */
 static int law_surfaces(const double *P, PyObject *law, PyObject *dict, PyObject *s, Frame *f, const double *in,
                         const double *e, double t, double h, double *u)
 {
     if (P[P_LAW] == LAW_INDI)
         return indi_surfaces(P, dict, s, f, e, h, u);
+    if (P[P_LAW] == LAW_ANSC)
+        return ansc_surfaces(P, dict, s, f, in, e, h, u);
     const int engaged = P[P_LAW] == LAW_ANDI ? andi_engagement(P, law, dict, f, t) : 0;
     if (engaged < 0)
         return -1;
@@ -684,7 +1025,7 @@ static PyMethodDef methods[] = {
 };
 
 static struct PyModuleDef module = {
-    PyModuleDef_HEAD_INIT, "controller_kernel", "The rate laws' step in C (PI, ANDI and INDI; see common.py).",
+    PyModuleDef_HEAD_INIT, "controller_kernel", "The rate laws' step in C (PI, ANDI, INDI and ANSC; see common.py).",
     -1, methods, NULL, NULL, NULL, NULL,
 };
 
