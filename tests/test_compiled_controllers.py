@@ -121,10 +121,11 @@ def test_the_compiled_indi_law_follows_a_change_of_step_size(controller_kernel, 
         assert fast._coef_h == h and fast._coef == python._coef
 
 
-def test_a_copy_of_the_compiled_law_goes_on_as_the_python_law(controller_kernel, monkeypatch):
+@pytest.mark.parametrize("name", ["ANDI, engaged at 1 s", "INDI", "ANSC"])
+def test_a_copy_of_the_compiled_law_goes_on_as_the_python_law(controller_kernel, monkeypatch, name):
     monkeypatch.setattr(compiled, "KERNEL", controller_kernel)
     monkeypatch.setenv(kernels.ENVIRONMENT_VARIABLE, "auto")      # this test chooses the path itself
-    make = LAWS["ANDI, engaged at 1 s"]
+    make = LAWS[name]
     python, fast = make(), compiled.compiled_law(make())
     _fly(python, fast, 150, seed=1)
     python_copy, fast_copy = copy.deepcopy(python), copy.deepcopy(fast)
