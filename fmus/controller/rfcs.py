@@ -38,6 +38,7 @@ from ..common.surfaces import SPLIT_SURFACES, surface_limits
 from .common import V_MIN, CommonConfig, check_gain, lag_gain
 from .rfcs_allocation import BoundedAllocator
 from .rfcs_distributor import Distributor, compensated_commands
+from .rfcs_effectiveness import FollowCheck, roll_row
 from .rfcs_identification import Identifier
 from .rfcs_model import GENERIC, REGRESSORS, OutputModel, initial_parameters, state_rates
 from .rfcs_reference import References
@@ -52,8 +53,8 @@ ALLOCATOR_REGULARIZATION = 1e-3
 DERIVATIVE_STEP = 1e-4
 """[s] time step of the forward difference along the model's state derivative (eq. 7b)."""
 FAILED = tuple(f"{s}_failed" for s in SPLIT_SURFACES)
-"""The surface failure flags (J of eq. 39 counts the healthy surfaces; the allocator drops failed ones; a
-rising flag returns the identification's covariance to its start)."""
+"""The surface failure flags (J of eq. 39 counts the healthy surfaces; the allocator's check judges the
+flagged ones; a rising flag returns the identification's covariance to its start)."""
 
 
 def default_thrust() -> float:
@@ -146,7 +147,8 @@ class RFCSConfig:
     measured_rates: bool = param(True, None, "ydot of the q, r and p outputs from the measured angular "
                                              "accelerations (false: from the identified model)")
     allocator: int = param(0, None, "0: fixed distributor P; 1: bounded least-squares allocation of P U_CG's "
-                                    "nominal effect over the surfaces not failed (rfcs_allocation)")
+                                    "nominal effect over the surfaces that follow their commands, at their "
+                                    "estimated effectiveness (rfcs_allocation, rfcs_effectiveness)")
 
     def check(self) -> None:
         """Raise ValueError naming the first invalid field and its value."""
@@ -184,7 +186,9 @@ class RFCSLaw:
         self.T = 1.0 / ac.bandwidth
         self.time_constants = (1.0 / ac.bandwidth,) * len(SPLIT_SURFACES)
         self.eta0 = initial_parameters(ac, self.dist.axis_of_generic)
-        self.allocator = (BoundedAllocator(self.dist.lower, self.dist.upper, ALLOCATOR_REGULARIZATION)
+        self.follow = FollowCheck(ac, self.eta0) if cfg.allocator == 1 else None
+        self.allocator = (BoundedAllocator(self.dist.lower, self.dist.upper, ALLOCATOR_REGULARIZATION,
+                                           roll_row(self.follow.B))
                           if cfg.allocator == 1 else None)
         g = self.gains
         self._g1, self._g2, self._measured_rates = g.g1, g.g2, cfg.measured_rates
@@ -192,7 +196,7 @@ class RFCSLaw:
         self.refs = References(g.omega, (g.g_theta, g.g_phi, g.g_v), ac, thrust,
                                cfg.attitude_band if self._limit_handling else math.inf)
         self._p0_scale = self._channel_scales(ac)
-        self._e_limits = (float(self.dist.lower[0]) / cfg.p_e, float(self.dist.upper[0]) / cfg.p_e)
+        self._e_limits = self._e_travel = (float(self.dist.lower[0]) / cfg.p_e, float(self.dist.upper[0]) / cfg.p_e)
         self.started = False
         self.p_c = self.q_c = self.beta_c = self.r_c = self.betadot_c = 0.0
         self.u_g = [0.0] * len(GENERIC)
@@ -262,14 +266,24 @@ class RFCSLaw:
         ident.step(self.outputs_of(s), *terms, self._history[0], h)
         u_cg, self.m_r = self.dist.modify(self._linearizing_command(s, terms))
         self.u_cd = self.dist.surfaces(u_cg)
+        measured = [getattr(s, m) for m in MEASURED]
         if self.allocator is not None:
-            self.u_cd = self.allocator.allocate(np.array(self.u_cd), np.array(failed)).tolist()
+            self._allocate(s, terms, measured, failed)
         gain = self._lag_gain(h)
         self.u_g = [u + gain * (c - u) for u, c in zip(self.u_g, u_cg)]
         self._history.append(tuple(self.u_g))
         self.J = self.dist.usage(self.u_cd, failed)
-        measured = [getattr(s, m) for m in MEASURED]
         return compensated_commands(self.u_cd, measured, self.time_constants, self.T)
+
+    def _allocate(self, s, terms, measured: list[float], failed: tuple[bool, ...]) -> None:
+        """The allocator option: judge the failed surfaces (``FollowCheck``), allocate P U_CG
+        over those that follow, at their effectiveness, and shrink the elevator input's
+        travel to what the kept halves can make (for the next step's limit handling)."""
+        follow = self.follow
+        follow.step(*terms, (s.qdot, s.rdot, s.pdot), measured, failed)
+        self.u_cd = self.allocator.allocate(np.array(self.u_cd), follow.effectiveness).tolist()
+        share = self.allocator.elevator_share(follow.effectiveness)
+        self._e_limits = (self._e_travel[0] * share, self._e_travel[1] * share)
 
     def _lag_gain(self, h: float) -> float:
         """The imaginary actuator's lag gain over h [s] (computed once per step size)."""

@@ -3,25 +3,32 @@ option; pure model code, numpy and scipy).
 
 The fixed P sends the generic command U_CG to the surfaces as U_CD = P U_CG. The allocator
 keeps what that command is meant to do, its virtual controls: the axis deflections
-d = W M P U_CG (M [5 x 5]: de, da, dr, the differential elevator d_ed and the symmetric
-aileron d_as of the five surfaces, ``SURFACE_TO_AXES``; W their weights, the three axes
-first, the asymmetric parts second), and finds the surfaces that produce them with the
-healthy surfaces only, inside their travel:
+d = W M P U_CG (M [5 x 5]: de, the roll, dr, the differential elevator d_ed and the
+symmetric aileron d_as of the five surfaces, ``SURFACE_TO_AXES``; W their weights, the three
+axes first, the asymmetric parts second). The roll row is the rolling moment in radians of
+da (``rfcs_effectiveness.roll_row``: da plus the differential elevator's roll, 0.15 rad of da
+per rad of one elevator half), so that an elevator half moving alone does not roll the
+aircraft. It finds the surfaces that produce d with the surfaces that follow their commands,
+each at its effectiveness k_s (``rfcs_effectiveness.FollowCheck``: 1 until a failure is
+judged, the estimate for a weakened surface, 0 for a stuck one, which is dropped), inside
+their travel:
 
-    min over u_h  || W M_h u_h - d ||^2 + w^2 || u_h - (P U_CG)_h ||^2,   lower <= u_h <= upper
+    min over u_k  || W M_k K_k u_k - d ||^2 + w^2 || u_k - (P U_CG)_k ||^2,   lower <= u_k <= upper
 
 (weighted least squares with bounds, the problem of Harkegaard's QCAT, solved by
 ``scipy.optimize.lsq_linear``'s bounded-variable least squares, an active-set method). The
-small regularization w picks P U_CG itself whenever it is feasible and no surface has
-failed, so the allocator changes nothing until a surface fails or saturates. A failed
-surface (its ``<surface>_failed`` flag) is dropped and its command left at P U_CG; what it
-still does is the identification's to learn. A failed elevator half makes the other half
-take the whole elevator deflection, a failed aileron the other the whole roll; an axis no
-healthy surface reaches (the rudder) is simply not produced: the bounds hold every
-surface inside its travel, so an unreachable axis never gets a huge command. The virtual
-controls are axis deflections rather than moments so that a failed rudder does not send
-the ailerons chasing a yawing moment they cannot make (their yaw derivative is 3 % of the
-rudder's): the cross-axis trade is left to the feedback linearization above.
+small regularization w picks P U_CG itself whenever it is feasible and nothing has failed,
+so the allocator changes nothing until a surface is judged; a dropped surface whose
+virtual controls no kept surface shares (the rudder) changes nothing either. A stuck
+elevator half makes the other half take the whole elevator deflection, a weakened aileron
+the other more of the roll; an axis no kept surface reaches is simply not produced: the
+bounds hold every surface inside its travel, so an unreachable axis never gets a huge
+command. The virtual controls are axis deflections rather than moments so that a failed
+rudder does not send the ailerons chasing a yawing moment they cannot make (their yaw
+derivative is 3 % of the rudder's): the cross-axis trade is left to the feedback
+linearization above. What a stuck surface does at its angle is left to the identification
+(its bias); subtracting it here (the estimated angle, Harkegaard's formulation) was
+measured worse on case a (docs/controllers.md).
 """
 
 from __future__ import annotations
@@ -43,26 +50,46 @@ lift of the symmetric aileron second."""
 
 
 class BoundedAllocator:
-    """Bounded weighted least squares over the healthy surfaces (module text)."""
+    """Bounded weighted least squares over the surfaces that follow (module text)."""
 
-    def __init__(self, lower: np.ndarray, upper: np.ndarray, regularization: float) -> None:
-        self.effect = AXIS_WEIGHTS[:, None] * SURFACE_TO_AXES
+    def __init__(self, lower: np.ndarray, upper: np.ndarray, regularization: float,
+                 roll: np.ndarray | None = None) -> None:
+        rows = SURFACE_TO_AXES.copy()
+        if roll is not None:
+            rows[1] = roll
+        self.effect = AXIS_WEIGHTS[:, None] * rows
         self.lower, self.upper = lower, upper
         self.w = regularization
-    def allocate(self, u_p: np.ndarray, failed: np.ndarray) -> np.ndarray:
+
+    def allocate(self, u_p: np.ndarray, effectiveness: np.ndarray) -> np.ndarray:
         """Surface commands [5] that give the nominal effect of u_p = P U_CG [5] with the
-        surfaces not ``failed`` [5 bool], inside their limits; failed ones keep u_p."""
-        healthy = ~failed
-        lo, hi = self.lower[healthy], self.upper[healthy]
-        target = np.clip(u_p[healthy], lo, hi)
-        if not failed.any() and np.array_equal(target, u_p[healthy]):
+        surfaces at their ``effectiveness`` [5] (0: stuck, dropped, its command left at u_p),
+        inside their limits."""
+        kept = effectiveness > 0.0
+        lo, hi = self.lower[kept], self.upper[kept]
+        target = np.clip(u_p[kept], lo, hi)
+        weak = bool(np.any(effectiveness[kept] < 1.0))
+        if np.array_equal(target, u_p[kept]) and not weak and not self._coupled(~kept):
             return u_p.copy()
-        B = self.effect[:, healthy]
+        B = self.effect[:, kept] * effectiveness[kept]
         d = self.effect @ u_p
-        A = np.vstack((B, self.w * np.eye(int(healthy.sum()))))
+        A = np.vstack((B, self.w * np.eye(int(kept.sum()))))
         b = np.concatenate((d, self.w * target))
         solution = lsq_linear(A, b, bounds=(lo, hi), method="bvls").x
         u = u_p.copy()
-        u[healthy] = solution
+        u[kept] = solution
         return u
 
+    @staticmethod
+    def elevator_share(effectiveness: np.ndarray) -> float:
+        """The share of the nominal elevator deflection de the two halves make at their
+        ``effectiveness`` [5] (1 with both healthy, 0.5 with one stuck): the kept halves make
+        the whole de, so the elevator input's travel shrinks by it."""
+        row = SURFACE_TO_AXES[0]
+        return float(np.sum(row * effectiveness) / np.sum(row))
+
+    def _coupled(self, dropped: np.ndarray) -> bool:
+        """Whether a dropped surface shares a virtual control with a kept one (otherwise the
+        kept ones can only keep their own share: P U_CG is the solution)."""
+        rows = self.effect != 0.0
+        return bool(np.any(rows[:, dropped].any(axis=1) & rows[:, ~dropped].any(axis=1)))
