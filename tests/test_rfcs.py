@@ -206,13 +206,13 @@ def _allocator():
 
 def test_the_allocator_changes_nothing_without_failure_and_redistributes_after_one():
     """No failure, commands inside the travel: exactly P U_CG. The left elevator half
-    failed: the right half alone makes the pitch effect of both (twice its share), inside
+    stuck (effectiveness 0): the right half alone makes the pitch effect of both (twice its share), inside
     its travel; a command beyond what the healthy surfaces can do is held at their limits."""
     dist, alloc = _allocator()
     u_p = dist.P @ np.array([0.2, 0.1, -0.2, 0.3])
-    none = np.zeros(5, dtype=bool)
+    none = np.ones(5)
     assert np.array_equal(alloc.allocate(u_p, none), u_p)
-    left = np.array([True, False, False, False, False])
+    left = np.array([0.0, 1.0, 1.0, 1.0, 1.0])
     u = alloc.allocate(u_p, left)
     assert u[1] == pytest.approx(2.0 * u_p[1], rel=0.02)   # the d_ed term (weight 0.1) pulls 1 % back
     assert u[0] == u_p[0]

@@ -55,10 +55,10 @@ MIN_SAMPLES = 3
 SETTLE = 2
 """Samples skipped after a flag rose (the accelerations of the step the flag rises at, and
 the next, were made before the failure acted)."""
-RESIDUAL_FLOOR = 1e-4
+RESIDUAL_FLOOR = 1e-3
 """[rad] floor of the residual's standard deviation in the standard error (the model is
 exact for the healthy aircraft, so the residual of a right fit can be nothing)."""
-RIDGE = 1e-9
+RIDGE = 1e-12
 """Relative ridge on the normal equations (an unexcited surface gets a large standard
 error instead of a singular solve)."""
 
