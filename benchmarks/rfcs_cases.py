@@ -13,6 +13,7 @@ Cases (scenarios/surfaces/, failure at 60 s, after window 60-120 s): no failure
 (pattern.toml), case a and case b with restructure, without restructure (parameters frozen)
 and with the allocator option; case b also with restructure but without
 ``limit_handling`` (the paper's law with this identification; frozen, the law has none).
+Then the allocator against the fixed P on cases a and b (``COMPARED``).
 Per case a PNG with the outputs against their references (alpha, theta, v, phi), the
 surfaces left and right, M_r and J (eq. 25, 39), and epsilon (eq. 18, x 50 as in the
 paper's Fig. 6; of the yaw-rate channel, through which v is controlled) and y of the side
@@ -125,6 +126,38 @@ def error_rows(r) -> list[str]:
     return rows
 
 
+COMPARED = ("p", "q", "beta") + tuple(f"y_{name}" for name in TRACKED)
+"""The allocator's comparison with the fixed P: the master's RMS p, q, beta errors against the
+common reference model over its after-failure window (60-120 s, summary.json) and the RMS of
+the law's tracking errors y over the whole flight after the failure (60-130 s)."""
+
+
+def compared_errors(folder: Path) -> dict[str, float]:
+    """The COMPARED errors of one flown case."""
+    import json
+
+    metrics = json.loads((folder / "summary.json").read_text())["metrics"]
+    out = {name: float(metrics[f"rms_{name}_error_after"]) for name in ("p", "q", "beta")}
+    r = read_csv(folder / "results.csv")
+    after = np.asarray(r.time) >= 60.0
+    for name in TRACKED:
+        out[f"y_{name}"] = float(np.sqrt(np.mean(column(r, f"controller.y_{name}")[after] ** 2)))
+    return out
+
+
+def allocator_table(paths: dict[str, Path]) -> list[str]:
+    """Rows fixed P against the allocator on cases a and b (COMPARED), with their ratio and
+    whether the allocator is worse."""
+    rows = ["case  error     fixed P  allocator  ratio"]
+    for case in ("a", "b"):
+        fixed, allocated = (compared_errors(paths[name].parent) for name in (case, f"{case}-allocator"))
+        for name in COMPARED:
+            ratio = allocated[name] / fixed[name]
+            rows.append(f"{case:5s} {name:8s} {fixed[name]:8.4g} {allocated[name]:9.4g}  {ratio:5.3f}"
+                        + ("  worse" if allocated[name] > fixed[name] else ""))
+    return rows
+
+
 def replayed_inputs(r) -> list:
     """One ControllerInputs per recorded row of a results file (the law's inputs)."""
     from ftfc_fmus.common.contract import CONTROLLER_INPUTS
@@ -197,6 +230,8 @@ def main() -> None:
         figure(r, f"RFCS, case {name}", args.out / f"rfcs-{name}.png")
         print(f"--- {name}")
         print("\n".join(error_rows(r)))
+    print("--- allocator against the fixed P")
+    print("\n".join(allocator_table(paths)))
     if args.speed:
         speed(paths["a"])
 

@@ -14,6 +14,7 @@ from ftfc_fmus.controller.rfcs import RFCSConfig, RFCSLaw
 from ftfc_fmus.controller.rfcs_allocation import BoundedAllocator
 from ftfc_fmus.controller.rfcs_distributor import Distributor
 from ftfc_fmus.controller.rfcs_effectiveness import (
+    CONFIDENT_WITHIN,
     MIN_SAMPLES,
     FollowCheck,
     aileron_drag,
@@ -63,15 +64,16 @@ def _stuck_and_weak(u: np.ndarray) -> np.ndarray:
 
 def test_a_stuck_surface_is_dropped_and_a_weakened_one_kept_at_its_effectiveness():
     """Both flags up: the stuck elevator half (its measured position follows the command, the
-    motion does not) is judged stuck, the weakened aileron is kept at 0.5; the surfaces
-    without a flag stay at 1, and before the flags nothing is judged."""
+    motion does not) is judged stuck, the weakened aileron is kept at 0.5 (to the standard
+    error the rule judges at); the surfaces without a flag stay at 1, and before the flags
+    nothing is judged."""
     u = _moving_surfaces(400)
     before = _fly_check(_stuck_and_weak, u[:50], failed_from=60)
     assert np.array_equal(before.effectiveness, np.ones(5)) and not before.stuck.any()
     check = _fly_check(_stuck_and_weak, u, failed_from=50)
     assert check.stuck.tolist() == [True, False, False, False, False]
     assert check.effectiveness[0] == 0.0
-    assert check.effectiveness[2] == pytest.approx(0.5, abs=0.01)
+    assert check.effectiveness[2] == pytest.approx(0.5, abs=CONFIDENT_WITHIN)   # judged at that error
     assert check.effectiveness[[1, 3, 4]].tolist() == [1.0, 1.0, 1.0]
 
 
@@ -82,7 +84,7 @@ def test_an_unexcited_failed_surface_is_not_judged():
     u[:, 0] = u[:, 1] = 0.02            # the elevator halves held still
     check = _fly_check(_stuck_and_weak, u, failed_from=50)
     assert check.effectiveness[0] == 1.0 and not check.stuck[0]
-    assert check.effectiveness[2] == pytest.approx(0.5, abs=0.01)
+    assert check.effectiveness[2] == pytest.approx(0.5, abs=CONFIDENT_WITHIN)
 
 
 def test_the_judgement_waits_for_min_samples():

@@ -15,8 +15,10 @@ their travel:
 
     min over u_k  || W M_k K_k u_k - d ||^2 + w^2 || u_k - (P U_CG)_k ||^2,   lower <= u_k <= upper
 
-(weighted least squares with bounds, the problem of Harkegaard's QCAT, solved by
-``scipy.optimize.lsq_linear``'s bounded-variable least squares, an active-set method). The
+(weighted least squares with bounds, the problem of Harkegaard's QCAT: the unconstrained
+solution, by a pseudo-inverse formed once per effectiveness vector, when it lies inside the
+bounds, else ``scipy.optimize.lsq_linear``'s bounded-variable least squares, an active-set
+method that starts from it). The
 small regularization w picks P U_CG itself whenever it is feasible and nothing has failed,
 so the allocator changes nothing until a surface is judged; a dropped surface whose
 virtual controls no kept surface shares (the rudder) changes nothing either. A stuck
@@ -60,6 +62,7 @@ class BoundedAllocator:
         self.effect = AXIS_WEIGHTS[:, None] * rows
         self.lower, self.upper = lower, upper
         self.w = regularization
+        self._free: tuple[bytes, np.ndarray, np.ndarray] = (b"", np.zeros((0, 0)), np.zeros((0, 0)))
 
     def allocate(self, u_p: np.ndarray, effectiveness: np.ndarray) -> np.ndarray:
         """Surface commands [5] that give the nominal effect of u_p = P U_CG [5] with the
@@ -71,14 +74,25 @@ class BoundedAllocator:
         weak = bool(np.any(effectiveness[kept] < 1.0))
         if np.array_equal(target, u_p[kept]) and not weak and not self._coupled(~kept):
             return u_p.copy()
-        B = self.effect[:, kept] * effectiveness[kept]
-        d = self.effect @ u_p
-        A = np.vstack((B, self.w * np.eye(int(kept.sum()))))
-        b = np.concatenate((d, self.w * target))
-        solution = lsq_linear(A, b, bounds=(lo, hi), method="bvls").x
+        A = self._problem(effectiveness)
+        b = np.concatenate((self.effect @ u_p, self.w * target))
+        solution = self._free[1] @ b
+        if np.any(solution < lo) or np.any(solution > hi):
+            solution = lsq_linear(A, b, bounds=(lo, hi), method="bvls").x
         u = u_p.copy()
         u[kept] = solution
         return u
+
+    def _problem(self, effectiveness: np.ndarray) -> np.ndarray:
+        """The least-squares matrix [W M_k K_k; w I] of the kept surfaces, and (in
+        ``_free``) its pseudo-inverse, the solution when no bound is active; both formed
+        once per effectiveness vector (it changes only when a surface is judged)."""
+        key = effectiveness.tobytes()
+        if self._free[0] != key:
+            kept = effectiveness > 0.0
+            A = np.vstack((self.effect[:, kept] * effectiveness[kept], self.w * np.eye(int(kept.sum()))))
+            self._free = key, np.linalg.pinv(A), A
+        return self._free[2]
 
     @staticmethod
     def elevator_share(effectiveness: np.ndarray) -> float:

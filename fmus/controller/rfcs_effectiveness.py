@@ -24,12 +24,16 @@ strongest surface's coefficient, so that its residual is in radians of that surf
 The rule: a failed surface is judged stuck (effectiveness 0: dropped by the allocator) when
 its estimated effectiveness is below ``STUCK_BELOW`` (0.25, half-way between stuck and the
 halved effectiveness of a loss) with a standard error below ``CONFIDENT_WITHIN`` (0.05),
-from at least ``MIN_SAMPLES`` samples; that judgement then holds (a stuck surface does not
-come back). A failed surface whose estimate is known to that standard error and not stuck
-is kept at its estimate (clipped to [STUCK_BELOW, 1]), which the allocator makes up for
-with more deflection; until then, and while the samples cannot tell two surfaces apart
-(the elevator halves of case b, both failed and commanded alike, are told apart only by the
-differential elevator's roll), a failed surface is kept at 1, as the fixed P keeps it.
+from at least ``MIN_SAMPLES`` samples. A failed surface whose estimate is known to that
+standard error and not stuck is kept at its estimate (clipped to [STUCK_BELOW, 1]), which
+the allocator makes up for with more deflection. Each judgement, stuck or weak, then holds
+(a failure stays; a stuck surface does not come back), and once every failed surface is
+judged the check stops (no cost until another flag rises). Until a surface is judged, and
+while the samples cannot tell two surfaces apart (the elevator halves of case b, both
+failed and commanded alike, are told apart only by the differential elevator's roll), a
+failed surface is kept at 1, as the fixed P keeps it. Once MIN_SAMPLES are in, the
+judgement comes as soon as the standard error allows: in cases a and b 0.07-0.26 s after
+the flags (docs/controllers.md).
 (The constants b_c also give a stuck surface's angle, b over its coefficients; the allocator
 does not use it, ``rfcs_allocation``.)
 """
@@ -102,6 +106,7 @@ class FollowCheck:
         self.n_surfaces = self.B.shape[1]
         self.stuck = np.zeros(self.n_surfaces, dtype=bool)
         self.effectiveness = np.ones(self.n_surfaces)
+        self._known = np.zeros(self.n_surfaces, dtype=bool)
         self._failed = np.zeros(self.n_surfaces, dtype=bool)
         self._previous: np.ndarray | None = None
         self._restart()
@@ -123,7 +128,7 @@ class FollowCheck:
             self._restart()
         u = self._previous
         self._previous = np.asarray(measured, dtype=float)
-        if u is None or not self._failed.any():
+        if u is None or not self._failed.any() or self._known[self._failed].all():
             return
         if self._skip > 0:
             self._skip -= 1
@@ -161,7 +166,8 @@ class FollowCheck:
         if self._samples < MIN_SAMPLES:
             return
         k, error, _ = self.estimate()
-        known = error < CONFIDENT_WITHIN
-        self.stuck[self._index] |= known & (k < STUCK_BELOW)
-        self.effectiveness[self._index[known]] = np.clip(k[known], STUCK_BELOW, 1.0)
-        self.effectiveness[self.stuck] = 0.0
+        new = (error < CONFIDENT_WITHIN) & ~self._known[self._index]
+        index = self._index[new]
+        self._known[index] = True
+        self.stuck[index] = k[new] < STUCK_BELOW
+        self.effectiveness[index] = np.where(self.stuck[index], 0.0, np.clip(k[new], STUCK_BELOW, 1.0))
