@@ -14,7 +14,10 @@ up to the aileron-drag yaw),
         = sum_{s failed} (k_s - 1) B_cs u_s + b_c                                  (1)
 
 with u_s the measured surface positions one step back (the delayed coupling: the
-accelerations at t_k are those of the surfaces at t_k-1), B_cs the channel coefficient of
+accelerations at t_k are those of the surfaces at t_k-1; the aileron-drag yaw, quadratic in
+the ailerons, is subtracted too while neither aileron has failed: the angle of a failed one
+is not measured, and at the hard-over's 0.14 rad off its measured angle the wrong drag split
+the two ailerons 0.60 / 0.40 instead of 0.5 / 0.5), B_cs the channel coefficient of
 one radian of each surface, k_s the effectiveness of each failed surface (0 stuck, 1 healthy)
 and b_c a constant per channel (what the stuck surfaces do at their unknown angles). The
 equations of all samples since the last flag rose are accumulated (normal equations, no
@@ -45,11 +48,15 @@ from collections.abc import Sequence
 import numpy as np
 
 from ..common.aircraft import Aircraft
+from ..common.surfaces import SPLIT_SURFACES
 from .rfcs_allocation import SURFACE_TO_AXES
 from .rfcs_model import REGRESSORS, channel_derivatives
 
 CHANNELS = ("q", "r", "p")
 """The channels with a measured angular acceleration (``OutputModel`` index 1, 2, 3)."""
+AILERONS = [SPLIT_SURFACES.index("da_left"), SPLIT_SURFACES.index("da_right")]
+"""The ailerons' indices (the aileron-drag yaw needs both applied angles: with either failed
+it is left to the residual)."""
 STUCK_BELOW = 0.25
 """Effectiveness below which a failed surface counts as not following its command."""
 CONFIDENT_WITHIN = 0.05
@@ -141,7 +148,8 @@ class FollowCheck:
         xi = np.asarray(xi, dtype=float)
         known = np.asarray(k[1:], dtype=float)
         z = (np.asarray(accelerations, dtype=float) - known) / np.asarray(s[1:], dtype=float)
-        z = self.weights * (z - self.eta_state @ xi - self.B @ u - self.drag * (u[3] * u[3] - u[2] * u[2]))
+        drag = 0.0 if self._failed[AILERONS].any() else u[AILERONS[1]] ** 2 - u[AILERONS[0]] ** 2
+        z = self.weights * (z - self.eta_state @ xi - self.B @ u - self.drag * drag)
         rows = np.hstack((self.weights[:, None] * self.B[:, self._index] * u[self._index],
                           np.diag(self.weights)))
         self._normal += rows.T @ rows
