@@ -35,7 +35,7 @@ judged the check stops (no cost until another flag rises). Until a surface is ju
 while the samples cannot tell two surfaces apart (the elevator halves of case b, both
 failed and commanded alike, are told apart only by the differential elevator's roll), a
 failed surface is kept at 1, as the fixed P keeps it. Once MIN_SAMPLES are in, the
-judgement comes as soon as the standard error allows: in cases a and b 0.07-0.26 s after
+judgement comes as soon as the standard error allows: in cases a and b 0.06-0.35 s after
 the flags (docs/controllers.md).
 (The constants b_c also give a stuck surface's angle, b over its coefficients; the allocator
 does not use it, ``rfcs_allocation``.)
