@@ -202,3 +202,54 @@ def test_the_air_relative_side_velocity_removes_the_updrafts_effect(shipped):
         assert lmi.delayed_growth_rate(plant, K @ T, bandwidth, 0.01, 2) == pytest.approx(still, abs=2e-3)
         if V == 75.0:       # measured +1.272 against +0.585 in still air
             assert lmi.delayed_growth_rate(plant, K, bandwidth, 0.01, 2) > still + 0.5
+
+
+def test_the_plant_not_the_delay_or_the_servos_destabilizes_it_away_from_65_m_s(shipped):
+    """Where the reliable law's loop grows, it grows on the bare continuous plant the design uses
+    already (measured: 75 m/s +0.609 1/s bare, +0.590 with the servos, +0.585 sampled with the
+    master's delay; 80 m/s +1.116, +1.058, +1.040; 70 m/s in the 12 m/s updraft +0.714, +0.743,
+    +0.753): the servos and the delay change it by less than 0.1 1/s."""
+    K = np.array(shipped["laws"]["reliable"]["K"])
+    s = h2.H2Settings()
+    for V, wind_down in ((75.0, 0.0), (80.0, 0.0), (70.0, -12.0)):
+        rates = h2.growth_rate_sources(s, K, V, wind_down)
+        assert rates["plant"] > 0.5
+        assert abs(rates["servos"] - rates["plant"]) < 0.1
+        assert abs(rates["servos, delay"] - rates["plant"]) < 0.1
+
+
+def test_the_side_velocity_equation_is_what_changes_with_the_airspeed_and_the_updraft(shipped):
+    """Of the 65 m/s plant's rows, only v's (v' = ... + w p - u r + g cos(theta) sin(phi): its
+    kinematic coefficients are the trim's u and the ground-relative w, which holds the updraft)
+    decides: the 80 m/s plant with the 65 m/s v row is stable under K_reliable (measured
+    -0.072 1/s), the 65 m/s plant with the 80 m/s v row is not (+0.949), and the same for 70 m/s
+    in the 12 m/s updraft (-0.051, +0.778)."""
+    K = np.array(shipped["laws"]["reliable"]["K"])
+    s = h2.H2Settings()
+    at_65 = h2.augmented_vertices(s, h2.linear_vertices(s, 65.0, (None,)))[0][0]
+    k = len(lmi.AUGMENTED_NAMES) + STATE_NAMES.index("v")
+    for V, wind_down in ((80.0, 0.0), (70.0, -12.0)):
+        other = h2.augmented_vertices(s, h2.linear_vertices(s, V, (None,), wind_down))[0][0]
+        A = other.A.copy()
+        A[k] = at_65.A[k]
+        assert lmi.continuous_growth_rate(lmi.Plant(A, other.B, other.G), K) < -0.04
+        A = at_65.A.copy()
+        A[k] = other.A[k]
+        assert lmi.continuous_growth_rate(lmi.Plant(A, at_65.B, at_65.G), K) > 0.5
+
+
+def test_the_scaled_side_velocity_keeps_the_loop_stable_up_to_85_m_s(shipped):
+    """Fed back as v V_design / V (the law's ``scaled_side_velocity``), the v equation's -u r
+    keeps its design coefficient: the shipped gains' sampled, delayed loop is stable from 60 to
+    85 m/s in still air (measured at most -0.039 1/s) and to 75 m/s in the 12 m/s updraft
+    (-0.039; +0.016 at 80 m/s), against +0.585 (75 m/s) and +1.272 (75 m/s, updraft) unscaled."""
+    K = np.array(shipped["laws"]["reliable"]["K"])
+    s = h2.H2Settings()
+    V0 = shipped["settings"]["airspeed"]
+    still = h2.airspeed_growth_rates(s, K, (60.0, 65.0, 75.0, 85.0), design_airspeed=V0)
+    assert max(still.values()) < -0.03
+    updraft = h2.airspeed_growth_rates(s, K, (65.0, 75.0, 80.0), -12.0, design_airspeed=V0)
+    assert updraft[75.0] < -0.03
+    assert updraft[80.0] < 0.03
+    assert h2.airspeed_growth_rates(s, K, (65.0,), design_airspeed=V0)[65.0] == h2.airspeed_growth_rates(
+        s, K, (65.0,))[65.0]

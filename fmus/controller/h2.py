@@ -115,6 +115,9 @@ class H2Config:
                                             "flare) that starts the go-around")
     go_around_climb: float = param(6.0, "m/s", "climb rate of the go-around's height reference")
     go_around_height: float = param(300.0, "m", "height above the runway at which the go-around levels off")
+    scaled_side_velocity: bool = param(False, None, "feed back x_p's side velocity v scaled by the design airspeed "
+                                                    "over the airspeed (ours, not [Liao2005]: keeps the lateral loop "
+                                                    "stable away from the design airspeed; false: v as designed)")
 
     def check(self) -> None:
         """Raise ValueError naming the first invalid field."""
@@ -184,7 +187,10 @@ class H2Law:
         x0 = self.gains.state
         dpsi = math.remainder(s.psi - self.runway_heading - x0[8], math.tau)
         dtheta = s.theta - x0[7] - self.gamma_f
-        return np.array([s.u - x0[0], s.w - x0[2], s.q, dtheta, s.v - x0[1], s.p, s.r, s.phi, dpsi, s.d_lat])
+        dv = s.v - x0[1]
+        if self.config.scaled_side_velocity and s.V > 0.0:
+            dv *= self.gains.airspeed / s.V
+        return np.array([s.u - x0[0], s.w - x0[2], s.q, dtheta, dv, s.p, s.r, s.phi, dpsi, s.d_lat])
 
     def _mode(self, s) -> int:
         if self.go_around_start is not None:

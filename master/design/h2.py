@@ -203,18 +203,40 @@ def airspeed_bounds(s: H2Settings, extra: list[lmi.Plant], C1: np.ndarray, D1: n
     return tuple(s.airspeed_bound_factor * lmi.standard_law(p, C1, D1)[1] for p in extra)
 
 
+def scaled_side_velocity_gains(K: np.ndarray, design_airspeed: float, airspeed: float) -> np.ndarray:
+    """K of the law with ``scaled_side_velocity`` (``ftfc_fmus.controller.h2``) on the linear
+    model at ``airspeed`` [m/s]: x_p's v fed back as v design_airspeed / airspeed."""
+    T = np.eye(K.shape[1])
+    k = len(lmi.AUGMENTED_NAMES) + STATE_NAMES.index("v")
+    T[k, k] = design_airspeed / airspeed
+    return K @ T
+
+
 def airspeed_growth_rates(s: H2Settings, K: np.ndarray, airspeeds: tuple[float, ...] | None = None,
-                          wind_down: float = 0.0) -> dict[float, float]:
+                          wind_down: float = 0.0, design_airspeed: float | None = None) -> dict[float, float]:
     """Growth rate [1/s] (``h2_lmi.delayed_growth_rate``: the master's 0.01 s steps, its two-step
     coupling delay, the 13 rad/s servos) of the normal aircraft under ``K`` at each airspeed
     (default ``s.robustness_airspeeds``) in a steady vertical wind ``wind_down`` [m/s, down
-    positive]; negative: stable."""
+    positive]; negative: stable. With ``design_airspeed`` [m/s], the law's side velocity is
+    scaled by it over the airspeed (``scaled_side_velocity_gains``)."""
     bandwidth = citation().bandwidth
     rates = {}
     for V in airspeeds or s.robustness_airspeeds:
         plant = augmented_vertices(s, linear_vertices(s, V, (None,), wind_down))[0][0]
-        rates[V] = lmi.delayed_growth_rate(plant, K, bandwidth, 0.01, 2)
+        K_V = K if design_airspeed is None else scaled_side_velocity_gains(K, design_airspeed, V)
+        rates[V] = lmi.delayed_growth_rate(plant, K_V, bandwidth, 0.01, 2)
     return rates
+
+
+def growth_rate_sources(s: H2Settings, K: np.ndarray, airspeed: float, wind_down: float = 0.0) -> dict[str, float]:
+    """What makes the normal aircraft's loop under ``K`` grow at ``airspeed`` [m/s] (in the
+    vertical wind ``wind_down``): its growth rate [1/s] on the bare continuous plant (the
+    design's loop), through the servos, and sampled with the master's two-step delay too."""
+    plant = augmented_vertices(s, linear_vertices(s, airspeed, (None,), wind_down))[0][0]
+    bandwidth = citation().bandwidth
+    return {"plant": lmi.continuous_growth_rate(plant, K),
+            "servos": lmi.continuous_growth_rate(plant, K, bandwidth),
+            "servos, delay": lmi.delayed_growth_rate(plant, K, bandwidth, 0.01, 2)}
 
 
 def verified(name: str, law: LawResult) -> None:

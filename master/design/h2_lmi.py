@@ -170,6 +170,18 @@ def common_law(plants: Sequence[Plant], C1_s: np.ndarray, D1: np.ndarray, margin
     return Z.value @ np.linalg.inv(Y.value), float(np.sqrt(nu_sq.value)), report
 
 
+def continuous_growth_rate(plant: Plant, K: np.ndarray, bandwidth: float | None = None) -> float:
+    """Largest real part [1/s] of the continuous closed loop u = K x_a: on the bare plant (the
+    design's loop), or through first-order servos of ``bandwidth`` [rad/s]. With
+    ``delayed_growth_rate`` it separates what the plant, the servos and the master's sampling
+    and delay each contribute to a growth rate."""
+    if bandwidth is None:
+        return float(np.max(np.linalg.eigvals(plant.A + plant.B @ K).real))
+    m = plant.B.shape[1]
+    A = np.block([[plant.A, plant.B], [bandwidth * K, -bandwidth * np.eye(m)]])
+    return float(np.max(np.linalg.eigvals(A).real))
+
+
 def delayed_growth_rate(plant: Plant, K: np.ndarray, bandwidth: float, step: float, delay_steps: int) -> float:
     """Largest growth rate [1/s] (ln|z| / step of the discrete closed loop's largest eigenvalue;
     negative: stable) of u = K x_a sampled every ``step`` [s], held, acting ``delay_steps``
