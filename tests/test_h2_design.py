@@ -10,7 +10,7 @@ import tomllib
 import numpy as np
 import pytest
 from ftfc_fmus.common.aircraft import citation
-from ftfc_fmus.common.surfaces import SPLIT_SURFACES
+from ftfc_fmus.common.surfaces import SPLIT_SURFACES, surface_limits
 from ftfc_fmus.controller.h2 import GAINS_FILE
 
 pytest.importorskip("cvxpy")
@@ -253,3 +253,19 @@ def test_the_scaled_side_velocity_keeps_the_loop_stable_up_to_85_m_s(shipped):
     assert updraft[80.0] < 0.03
     assert h2.airspeed_growth_rates(s, K, (65.0,), design_airspeed=V0)[65.0] == h2.airspeed_growth_rates(
         s, K, (65.0,))[65.0]
+
+
+def test_the_reliable_law_asks_the_elevators_for_twice_their_travel_at_the_reversal(shipped):
+    """Eq. 16's reversal at 300 ft (10.55 m/s up to 10.54 m/s down, a 21.1 m/s step) on the
+    linear loop without travel limits: the reliable law asks the elevator halves for 0.669 rad
+    at 65 m/s and 0.682 at 80 m/s (measured; their travel -0.35 to +0.26 rad) with a pitch rate
+    of 0.97 and 1.26 rad/s; the standard law, leaning on the ailerons as flaps, for 0.296 and
+    0.301 rad. With the scaled side velocity every flight through the updraft departs there."""
+    s = h2.H2Settings()
+    travel = max(abs(v) for v in surface_limits(citation().limits)["de_left"])
+    for V in (65.0, 80.0):
+        q, peaks = h2.vertical_gust_peaks(s, np.array(shipped["laws"]["reliable"]["K"]), V, 21.1)
+        assert min(peaks[:2]) > 1.7 * travel
+        assert q > 0.9
+        _, peaks = h2.vertical_gust_peaks(s, np.array(shipped["laws"]["standard"]["K"]), V, 21.1)
+        assert max(peaks[:2]) < travel

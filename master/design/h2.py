@@ -23,6 +23,7 @@ import cvxpy as cp
 import numpy as np
 from ftfc_fmus.common.aircraft import DATA_FILE, Aircraft, citation
 from ftfc_fmus.common.surfaces import surface_limits
+from scipy.linalg import expm
 
 from . import h2_lmi as lmi
 from .h2_plant import STATE_NAMES, Linearization, StuckSurface, design_model, linearize, trim_point
@@ -237,6 +238,29 @@ def growth_rate_sources(s: H2Settings, K: np.ndarray, airspeed: float, wind_down
     return {"plant": lmi.continuous_growth_rate(plant, K),
             "servos": lmi.continuous_growth_rate(plant, K, bandwidth),
             "servos, delay": lmi.delayed_growth_rate(plant, K, bandwidth, 0.01, 2)}
+
+
+def vertical_gust_peaks(s: H2Settings, K: np.ndarray, airspeed: float, gust: float, duration: float = 4.0,
+                        step: float = 0.01, delay_steps: int = 2) -> tuple[float, np.ndarray]:
+    """(largest |q| [rad/s], largest |deflection| of each surface [rad]) of the normal aircraft's
+    linear loop under ``K`` at ``airspeed`` [m/s] after a step of ``gust`` [m/s] in the body-z
+    wind W_bz (eq. 16's reversal: 10.55 m/s up to 10.54 m/s down, 21.1 m/s), sampled every
+    ``step`` with the master's delay and the servos, no travel limits: what the law asks of the
+    surfaces, to compare with their travel."""
+    plant = augmented_vertices(s, linear_vertices(s, airspeed, (None,)))[0][0]
+    n, m, bw = plant.A.shape[0], plant.B.shape[1], citation().bandwidth
+    A_c = np.block([[plant.A, plant.B, plant.G[:, -1:]], [np.zeros((m, n)), -bw * np.eye(m), np.zeros((m, 1))]])
+    B_c = np.vstack([np.zeros((n, m)), bw * np.eye(m), np.zeros((0, m))])
+    M = expm(np.block([[A_c, B_c], [np.zeros((m + 1, n + 2 * m + 1))]]) * step)
+    A_d, B_d, G_d = M[:n + m, :n + m], M[:n + m, n + m + 1:], M[:n + m, n + m]
+    x, queue = np.zeros(n + m), [np.zeros(m)] * delay_steps
+    q_index = len(lmi.AUGMENTED_NAMES) + STATE_NAMES.index("q")
+    q_peak, u_peak = 0.0, np.zeros(m)
+    for _ in range(round(duration / step)):
+        queue.append(K @ x[:n])
+        x = A_d @ x + B_d @ queue.pop(0) + G_d * gust
+        q_peak, u_peak = max(q_peak, abs(x[q_index])), np.maximum(u_peak, np.abs(x[n:]))
+    return q_peak, u_peak
 
 
 def verified(name: str, law: LawResult) -> None:
