@@ -206,9 +206,10 @@ def test_the_air_relative_side_velocity_removes_the_updrafts_effect(shipped):
 
 def test_the_plant_not_the_delay_or_the_servos_destabilizes_it_away_from_65_m_s(shipped):
     """Where the reliable law's loop grows, it grows on the bare continuous plant the design uses
-    already (measured: 75 m/s +0.609 1/s bare, +0.590 with the servos, +0.585 sampled with the
-    master's delay; 80 m/s +1.116, +1.058, +1.040; 70 m/s in the 12 m/s updraft +0.714, +0.743,
-    +0.753): the servos and the delay change it by less than 0.1 1/s."""
+    already (measured: 75 m/s +0.581 1/s bare, +0.564 with the servos, +0.560 sampled with the
+    master's delay; 80 m/s +1.098, +1.043, +1.026; 70 m/s in the 12 m/s updraft +0.676, +0.704,
+    +0.713; the side velocity as designed, not scaled): the servos and the delay change it by
+    less than 0.1 1/s."""
     K = np.array(shipped["laws"]["reliable"]["K"])
     s = h2.H2Settings()
     for V, wind_down in ((75.0, 0.0), (80.0, 0.0), (70.0, -12.0)):
@@ -222,8 +223,8 @@ def test_the_side_velocity_equation_is_what_changes_with_the_airspeed_and_the_up
     """Of the 65 m/s plant's rows, only v's (v' = ... + w p - u r + g cos(theta) sin(phi): its
     kinematic coefficients are the trim's u and the ground-relative w, which holds the updraft)
     decides: the 80 m/s plant with the 65 m/s v row is stable under K_reliable (measured
-    -0.072 1/s), the 65 m/s plant with the 80 m/s v row is not (+0.949), and the same for 70 m/s
-    in the 12 m/s updraft (-0.051, +0.778)."""
+    -0.072 1/s), the 65 m/s plant with the 80 m/s v row is not (+0.936), and the same for 70 m/s
+    in the 12 m/s updraft (-0.049, +0.739)."""
     K = np.array(shipped["laws"]["reliable"]["K"])
     s = h2.H2Settings()
     at_65 = h2.augmented_vertices(s, h2.linear_vertices(s, 65.0, (None,)))[0][0]
@@ -238,34 +239,36 @@ def test_the_side_velocity_equation_is_what_changes_with_the_airspeed_and_the_up
         assert lmi.continuous_growth_rate(lmi.Plant(A, at_65.B, at_65.G), K) > 0.5
 
 
-def test_the_scaled_side_velocity_keeps_the_loop_stable_up_to_85_m_s(shipped):
+def test_the_scaled_side_velocity_keeps_the_loop_stable_past_the_microbursts_airspeed(shipped):
     """Fed back as v V_design / V (the law's ``scaled_side_velocity``), the v equation's -u r
     keeps its design coefficient: the shipped gains' sampled, delayed loop is stable from 60 to
-    85 m/s in still air (measured at most -0.039 1/s) and to 75 m/s in the 12 m/s updraft
-    (-0.039; +0.016 at 80 m/s), against +0.585 (75 m/s) and +1.272 (75 m/s, updraft) unscaled."""
+    82 m/s in still air (measured at most -0.040 1/s; +0.177 at 85) and to 80 m/s in the 12 m/s
+    updraft (-0.001; +0.017 at 82), against +0.560 (75 m/s) and +1.246 (75 m/s, updraft)
+    unscaled. The microburst's flights reach 81 m/s."""
     K = np.array(shipped["laws"]["reliable"]["K"])
     s = h2.H2Settings()
     V0 = shipped["settings"]["airspeed"]
-    still = h2.airspeed_growth_rates(s, K, (60.0, 65.0, 75.0, 85.0), design_airspeed=V0)
+    still = h2.airspeed_growth_rates(s, K, (60.0, 65.0, 75.0, 82.0), design_airspeed=V0)
     assert max(still.values()) < -0.03
     updraft = h2.airspeed_growth_rates(s, K, (65.0, 75.0, 80.0), -12.0, design_airspeed=V0)
-    assert updraft[75.0] < -0.03
-    assert updraft[80.0] < 0.03
+    assert max(updraft.values()) < 0.0
+    assert h2.airspeed_growth_rates(s, K, (75.0,))[75.0] > 0.5
     assert h2.airspeed_growth_rates(s, K, (65.0,), design_airspeed=V0)[65.0] == h2.airspeed_growth_rates(
         s, K, (65.0,))[65.0]
 
 
-def test_the_reliable_law_asks_the_elevators_for_twice_their_travel_at_the_reversal(shipped):
+def test_the_elevator_weight_keeps_the_reversals_demand_near_the_elevators_travel(shipped):
     """Eq. 16's reversal at 300 ft (10.55 m/s up to 10.54 m/s down, a 21.1 m/s step) on the
-    linear loop without travel limits: the reliable law asks the elevator halves for 0.669 rad
-    at 65 m/s and 0.682 at 80 m/s (measured; their travel -0.35 to +0.26 rad) with a pitch rate
-    of 0.97 and 1.26 rad/s; the standard law, leaning on the ailerons as flaps, for 0.296 and
-    0.301 rad. With the scaled side velocity every flight through the updraft departs there."""
+    linear loop without travel limits: with D_1's elevator halves at 1.5 x the reliable law asks
+    them for 0.515 rad at 65 m/s and 0.523 at 80 m/s (measured; the first design, all surfaces
+    alike, 0.669 and 0.682, and it stalled after the reversal; travel -0.35 to +0.26 rad) with a
+    pitch rate below 1.1 rad/s; the standard law, leaning on the ailerons as flaps, stays within
+    the travel (0.196, 0.189 rad)."""
     s = h2.H2Settings()
     travel = max(abs(v) for v in surface_limits(citation().limits)["de_left"])
     for V in (65.0, 80.0):
         q, peaks = h2.vertical_gust_peaks(s, np.array(shipped["laws"]["reliable"]["K"]), V, 21.1)
-        assert min(peaks[:2]) > 1.7 * travel
-        assert q > 0.9
+        assert max(peaks[:2]) < 0.55
+        assert q < 1.1
         _, peaks = h2.vertical_gust_peaks(s, np.array(shipped["laws"]["standard"]["K"]), V, 21.1)
         assert max(peaks[:2]) < travel

@@ -195,14 +195,14 @@ def test_overspeed_at_the_thrust_floor_starts_the_go_around_and_its_climb():
 
 
 def test_scaled_side_velocity_feeds_back_v_times_the_design_airspeed_over_the_airspeed():
-    """``scaled_side_velocity`` (ours, off by default): x_p's v is (v - v_trim) V_design / V, so
+    """``scaled_side_velocity`` (ours, on by default): x_p's v is (v - v_trim) V_design / V, so
     the v equation's kinematic term -u r keeps its design coefficient at any airspeed
     (docs/controllers.md, "The microburst"); off, v is the ground-relative body velocity as
     designed."""
     g = H2Law().gains
     s = Inputs(u=80.0, v=2.0, w=g.state[2], theta=g.state[7], V=80.0, h_runway=600.0, h_ref=600.0)
     iv = 4
-    plain = H2Law().plant_deviation(s)[iv]
-    scaled = H2Law(H2Config(scaled_side_velocity=True)).plant_deviation(s)[iv]
+    plain = H2Law(H2Config(scaled_side_velocity=False)).plant_deviation(s)[iv]
+    scaled = H2Law().plant_deviation(s)[iv]
     assert plain == 2.0 - g.state[1]
     assert scaled == pytest.approx((2.0 - g.state[1]) * g.airspeed / 80.0, rel=1e-12)

@@ -115,7 +115,7 @@ class H2Config:
                                             "flare) that starts the go-around")
     go_around_climb: float = param(6.0, "m/s", "climb rate of the go-around's height reference")
     go_around_height: float = param(300.0, "m", "height above the runway at which the go-around levels off")
-    scaled_side_velocity: bool = param(False, None, "feed back x_p's side velocity v scaled by the design airspeed "
+    scaled_side_velocity: bool = param(True, None, "feed back x_p's side velocity v scaled by the design airspeed "
                                                     "over the airspeed (ours, not [Liao2005]: keeps the lateral loop "
                                                     "stable away from the design airspeed; false: v as designed)")
 

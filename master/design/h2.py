@@ -49,6 +49,13 @@ class H2Settings:
     command acts two 0.01 s steps after its measurements) a 12 rad/s pitch mode grows at
     +0.48 1/s (normal vertex; the aileron vertices +0.1 to +0.24): the landing through the
     master oscillates into the elevators' travel. With 6 every vertex is stable with that delay."""
+    d1_surface_factors: tuple[float, ...] = (1.5, 1.5, 1.0, 1.0, 1.0)
+    """Per surface (``SPLIT_SURFACES``' order) the factor on ``d1_weight``: D_1 = d1_weight [0;
+    diag(factors)]. The elevator halves weigh 1.5 x (9): with 1 the reliable law asks them for
+    0.67 rad at eq. 16's reversal (a 21 m/s vertical-wind step; travel 0.35 rad), and through the
+    master the elevators then go from stop to stop and the aircraft stalls; with 1.5 it asks 0.52
+    rad and lands through the microburst (``vertical_gust_peaks``; docs/controllers.md, "The
+    microburst"). With 2 the common-Lyapunov LMI ends "optimal_inaccurate"."""
     fault_bound_factor: float = 1.1
     """nu_i = this x the common-Lyapunov law's largest achieved fault norm: bounds shown to be
     reachable by one gain ([Liao2005]'s 12.9 is its common law's largest achieved norm)."""
@@ -187,7 +194,8 @@ def augmented_vertices(s: H2Settings, vertices: tuple[Linearization, ...]) -> tu
     """Every vertex with the airspeed hold closed and augmented (eq. 25), and C_1, D_1 (eq. 47)."""
     mass = citation().mass
     plants = [lmi.augment(with_airspeed_hold(v, s, mass), v.B, v.G, v.C, s.mu) for v in vertices]
-    C1, D1 = lmi.weights(s.c11, s.d1_weight, plants[0].A.shape[0], plants[0].B.shape[1])
+    C1, D1 = lmi.weights(s.c11, [s.d1_weight * f for f in s.d1_surface_factors], plants[0].A.shape[0],
+                         plants[0].B.shape[1])
     return plants, C1, D1
 
 

@@ -66,12 +66,15 @@ def augment(A_p: np.ndarray, B_p: np.ndarray, G_p: np.ndarray, C_p: np.ndarray, 
     return Plant(A, B, G)
 
 
-def weights(c11: Sequence[float], d1: float, n_states: int, n_inputs: int) -> tuple[np.ndarray, np.ndarray]:
-    """C_1, D_1 of eq. 47: C_11 = diag(c11) on the five augmented states, D_1 = d1 [0; I]."""
+def weights(c11: Sequence[float], d1: Sequence[float], n_states: int, n_inputs: int) -> tuple[np.ndarray, np.ndarray]:
+    """C_1, D_1 of eq. 47: C_11 = diag(c11) on the five augmented states, D_1 = [0; diag(d1)]
+    (one weight per input)."""
+    if len(d1) != n_inputs:
+        raise ValueError(f"D_1: {len(d1)} surface weights for {n_inputs} inputs")
     na = len(AUGMENTED_NAMES)
     C1 = np.zeros((na + n_inputs, n_states))
     C1[:na, :na] = np.diag(c11)
-    D1 = np.vstack([np.zeros((na, n_inputs)), d1 * np.eye(n_inputs)])
+    D1 = np.vstack([np.zeros((na, n_inputs)), np.diag(np.asarray(d1, dtype=float))])
     return C1, D1
 
 

@@ -58,12 +58,15 @@ def table_text(d: Design) -> str:
 def growth_text(d: Design) -> str:
     """The normal aircraft's growth rate [1/s] per airspeed under each law, in still air and in
     the design's updraft, with the master's delay and the servos (``h2.airspeed_growth_rates``),
+    with the side velocity as designed and scaled by the design airspeed over the airspeed,
     as Markdown."""
     speeds = d.settings.robustness_airspeeds
     head = "| airspeed [m/s] | " + " | ".join(f"{V:g}" for V in speeds) + " |\n|" + "---|" * (len(speeds) + 1) + "\n"
     rows = ""
-    for updraft in (0.0, d.settings.updraft):
-        rows += "".join(f"| {law}, updraft {updraft:g} m/s, growth rate [1/s] | " + " | ".join(
-            f"{g:+.3f}" for g in airspeed_growth_rates(d.settings, d.laws[law].K, None, -updraft).values())
-            + " |\n" for law in LAWS)
+    for scaled in (None, d.airspeed):
+        v = "v as designed" if scaled is None else "v scaled (the law's default)"
+        for updraft in (0.0, d.settings.updraft):
+            rows += "".join(f"| {law}, {v}, updraft {updraft:g} m/s, growth rate [1/s] | " + " | ".join(
+                f"{g:+.3f}" for g in airspeed_growth_rates(d.settings, d.laws[law].K, None, -updraft, scaled).values())
+                + " |\n" for law in LAWS)
     return head + rows
