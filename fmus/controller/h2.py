@@ -22,8 +22,8 @@ selects the airspeed reference and is an output).
 
 Go-around (ours, not [Liao2005]; ``go_around``, on by default): when the approach is no longer
 stabilized (before the flare the airspeed more than ``go_around_dV`` above V_glide with the
-thrust at its floor: a shear the airspeed hold cannot absorb, and holding the path would carry
-the law beyond the airspeeds at which its closed loop is stable; or alpha at the data file's
+thrust at its floor: a shear the airspeed hold cannot absorb, whose path is held only by
+trading it into airspeed; or alpha at the data file's
 alpha_max), the law leaves the runway's path for its own reference: from the height it has,
 up at ``go_around_climb`` to ``go_around_height`` above the runway, at V_glide (mode 3, held
 to the end). Until it triggers the law is the paper's, bit for bit.

@@ -80,10 +80,9 @@ class H2Settings:
     """Airspeeds [m/s] at which the normal aircraft, in a steady updraft of ``updraft``, is a
     further vertex of the reliable law's LMIs (not of Table 1's fault polytope); none in the
     shipped design. The microburst's updraft can only be flown on the path by letting the
-    airspeed rise from 65 to about 81 m/s, where the shipped law's loop is unstable, and the
-    updraft itself destabilizes that lateral mode further. With a vertex at 80 m/s Clarabel
-    ends "almost solved" (still air) or fails (in the updraft) (docs/controllers.md, "The
-    microburst")."""
+    airspeed rise from 65 to about 81 m/s, where the loop with x_p's v as designed is unstable
+    (the law scales v by the airspeed instead). With a vertex at 80 m/s Clarabel ends "almost
+    solved" (still air) or fails (in the updraft) (docs/controllers.md, "The microburst")."""
     updraft: float = 12.0
     """The steady updraft [m/s] of the airspeed vertices and of the growth-rate table's second
     row set (about eq. 16's 12.19 m/s)."""
