@@ -10,7 +10,7 @@ import tomllib
 import numpy as np
 import pytest
 from ftfc_fmus.common.aircraft import citation
-from ftfc_fmus.common.surfaces import SPLIT_SURFACES
+from ftfc_fmus.common.surfaces import SPLIT_SURFACES, surface_limits
 from ftfc_fmus.controller.h2 import GAINS_FILE
 
 pytest.importorskip("cvxpy")
@@ -202,3 +202,73 @@ def test_the_air_relative_side_velocity_removes_the_updrafts_effect(shipped):
         assert lmi.delayed_growth_rate(plant, K @ T, bandwidth, 0.01, 2) == pytest.approx(still, abs=2e-3)
         if V == 75.0:       # measured +1.272 against +0.585 in still air
             assert lmi.delayed_growth_rate(plant, K, bandwidth, 0.01, 2) > still + 0.5
+
+
+def test_the_plant_not_the_delay_or_the_servos_destabilizes_it_away_from_65_m_s(shipped):
+    """Where the reliable law's loop grows, it grows on the bare continuous plant the design uses
+    already (measured: 75 m/s +0.581 1/s bare, +0.564 with the servos, +0.560 sampled with the
+    master's delay; 80 m/s +1.098, +1.043, +1.026; 70 m/s in the 12 m/s updraft +0.676, +0.704,
+    +0.713; the side velocity as designed, not scaled): the servos and the delay change it by
+    less than 0.1 1/s."""
+    K = np.array(shipped["laws"]["reliable"]["K"])
+    s = h2.H2Settings()
+    for V, wind_down in ((75.0, 0.0), (80.0, 0.0), (70.0, -12.0)):
+        rates = h2.growth_rate_sources(s, K, V, wind_down)
+        assert rates["plant"] > 0.5
+        assert abs(rates["servos"] - rates["plant"]) < 0.1
+        assert abs(rates["servos, delay"] - rates["plant"]) < 0.1
+
+
+def test_the_side_velocity_equation_is_what_changes_with_the_airspeed_and_the_updraft(shipped):
+    """Of the 65 m/s plant's rows, only v's (v' = ... + w p - u r + g cos(theta) sin(phi): its
+    kinematic coefficients are the trim's u and the ground-relative w, which holds the updraft)
+    decides: the 80 m/s plant with the 65 m/s v row is stable under K_reliable (measured
+    -0.072 1/s), the 65 m/s plant with the 80 m/s v row is not (+0.936), and the same for 70 m/s
+    in the 12 m/s updraft (-0.049, +0.739)."""
+    K = np.array(shipped["laws"]["reliable"]["K"])
+    s = h2.H2Settings()
+    at_65 = h2.augmented_vertices(s, h2.linear_vertices(s, 65.0, (None,)))[0][0]
+    k = len(lmi.AUGMENTED_NAMES) + STATE_NAMES.index("v")
+    for V, wind_down in ((80.0, 0.0), (70.0, -12.0)):
+        other = h2.augmented_vertices(s, h2.linear_vertices(s, V, (None,), wind_down))[0][0]
+        A = other.A.copy()
+        A[k] = at_65.A[k]
+        assert lmi.continuous_growth_rate(lmi.Plant(A, other.B, other.G), K) < -0.04
+        A = at_65.A.copy()
+        A[k] = other.A[k]
+        assert lmi.continuous_growth_rate(lmi.Plant(A, at_65.B, at_65.G), K) > 0.5
+
+
+def test_the_scaled_side_velocity_keeps_the_loop_stable_past_the_microbursts_airspeed(shipped):
+    """Fed back as v V_design / V (the law's ``scaled_side_velocity``), the v equation's -u r
+    keeps its design coefficient: the shipped gains' sampled, delayed loop is stable from 60 to
+    82 m/s in still air (measured at most -0.040 1/s; +0.177 at 85) and to 80 m/s in the 12 m/s
+    updraft (-0.001; +0.017 at 82), against +0.560 (75 m/s) and +1.246 (75 m/s, updraft)
+    unscaled. The microburst's flights reach 81 m/s."""
+    K = np.array(shipped["laws"]["reliable"]["K"])
+    s = h2.H2Settings()
+    V0 = shipped["settings"]["airspeed"]
+    still = h2.airspeed_growth_rates(s, K, (60.0, 65.0, 75.0, 82.0), design_airspeed=V0)
+    assert max(still.values()) < -0.03
+    updraft = h2.airspeed_growth_rates(s, K, (65.0, 75.0, 80.0), -12.0, design_airspeed=V0)
+    assert max(updraft.values()) < 0.0
+    assert h2.airspeed_growth_rates(s, K, (75.0,))[75.0] > 0.5
+    assert h2.airspeed_growth_rates(s, K, (65.0,), design_airspeed=V0)[65.0] == h2.airspeed_growth_rates(
+        s, K, (65.0,))[65.0]
+
+
+def test_the_elevator_weight_keeps_the_reversals_demand_near_the_elevators_travel(shipped):
+    """Eq. 16's reversal at 300 ft (10.55 m/s up to 10.54 m/s down, a 21.1 m/s step) on the
+    linear loop without travel limits: with D_1's elevator halves at 1.5 x the reliable law asks
+    them for 0.515 rad at 65 m/s and 0.523 at 80 m/s (measured; the first design, all surfaces
+    alike, 0.669 and 0.682, and it stalled after the reversal; travel -0.35 to +0.26 rad) with a
+    pitch rate below 1.1 rad/s; the standard law, leaning on the ailerons as flaps, stays within
+    the travel (0.196, 0.189 rad)."""
+    s = h2.H2Settings()
+    travel = max(abs(v) for v in surface_limits(citation().limits)["de_left"])
+    for V in (65.0, 80.0):
+        q, peaks = h2.vertical_gust_peaks(s, np.array(shipped["laws"]["reliable"]["K"]), V, 21.1)
+        assert max(peaks[:2]) < 0.55
+        assert q < 1.1
+        _, peaks = h2.vertical_gust_peaks(s, np.array(shipped["laws"]["standard"]["K"]), V, 21.1)
+        assert max(peaks[:2]) < travel

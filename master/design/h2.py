@@ -23,6 +23,7 @@ import cvxpy as cp
 import numpy as np
 from ftfc_fmus.common.aircraft import DATA_FILE, Aircraft, citation
 from ftfc_fmus.common.surfaces import surface_limits
+from scipy.linalg import expm
 
 from . import h2_lmi as lmi
 from .h2_plant import STATE_NAMES, Linearization, StuckSurface, design_model, linearize, trim_point
@@ -48,6 +49,13 @@ class H2Settings:
     command acts two 0.01 s steps after its measurements) a 12 rad/s pitch mode grows at
     +0.48 1/s (normal vertex; the aileron vertices +0.1 to +0.24): the landing through the
     master oscillates into the elevators' travel. With 6 every vertex is stable with that delay."""
+    d1_surface_factors: tuple[float, ...] = (1.5, 1.5, 1.0, 1.0, 1.0)
+    """Per surface (``SPLIT_SURFACES``' order) the factor on ``d1_weight``: D_1 = d1_weight [0;
+    diag(factors)]. The elevator halves weigh 1.5 x (9): with 1 the reliable law asks them for
+    0.67 rad at eq. 16's reversal (a 21 m/s vertical-wind step; travel 0.35 rad), and through the
+    master the elevators then go from stop to stop and the aircraft stalls; with 1.5 it asks 0.52
+    rad and lands through the microburst (``vertical_gust_peaks``; docs/controllers.md, "The
+    microburst"). With 2 the common-Lyapunov LMI ends "optimal_inaccurate"."""
     fault_bound_factor: float = 1.1
     """nu_i = this x the common-Lyapunov law's largest achieved fault norm: bounds shown to be
     reachable by one gain ([Liao2005]'s 12.9 is its common law's largest achieved norm)."""
@@ -72,10 +80,9 @@ class H2Settings:
     """Airspeeds [m/s] at which the normal aircraft, in a steady updraft of ``updraft``, is a
     further vertex of the reliable law's LMIs (not of Table 1's fault polytope); none in the
     shipped design. The microburst's updraft can only be flown on the path by letting the
-    airspeed rise from 65 to about 81 m/s, where the shipped law's loop is unstable, and the
-    updraft itself destabilizes that lateral mode further. With a vertex at 80 m/s Clarabel
-    ends "almost solved" (still air) or fails (in the updraft) (docs/controllers.md, "The
-    microburst")."""
+    airspeed rise from 65 to about 81 m/s, where the loop with x_p's v as designed is unstable
+    (the law scales v by the airspeed instead). With a vertex at 80 m/s Clarabel ends "almost
+    solved" (still air) or fails (in the updraft) (docs/controllers.md, "The microburst")."""
     updraft: float = 12.0
     """The steady updraft [m/s] of the airspeed vertices and of the growth-rate table's second
     row set (about eq. 16's 12.19 m/s)."""
@@ -186,7 +193,8 @@ def augmented_vertices(s: H2Settings, vertices: tuple[Linearization, ...]) -> tu
     """Every vertex with the airspeed hold closed and augmented (eq. 25), and C_1, D_1 (eq. 47)."""
     mass = citation().mass
     plants = [lmi.augment(with_airspeed_hold(v, s, mass), v.B, v.G, v.C, s.mu) for v in vertices]
-    C1, D1 = lmi.weights(s.c11, s.d1_weight, plants[0].A.shape[0], plants[0].B.shape[1])
+    C1, D1 = lmi.weights(s.c11, [s.d1_weight * f for f in s.d1_surface_factors], plants[0].A.shape[0],
+                         plants[0].B.shape[1])
     return plants, C1, D1
 
 
@@ -203,18 +211,63 @@ def airspeed_bounds(s: H2Settings, extra: list[lmi.Plant], C1: np.ndarray, D1: n
     return tuple(s.airspeed_bound_factor * lmi.standard_law(p, C1, D1)[1] for p in extra)
 
 
+def scaled_side_velocity_gains(K: np.ndarray, design_airspeed: float, airspeed: float) -> np.ndarray:
+    """K of the law with ``scaled_side_velocity`` (``ftfc_fmus.controller.h2``) on the linear
+    model at ``airspeed`` [m/s]: x_p's v fed back as v design_airspeed / airspeed."""
+    T = np.eye(K.shape[1])
+    k = len(lmi.AUGMENTED_NAMES) + STATE_NAMES.index("v")
+    T[k, k] = design_airspeed / airspeed
+    return K @ T
+
+
 def airspeed_growth_rates(s: H2Settings, K: np.ndarray, airspeeds: tuple[float, ...] | None = None,
-                          wind_down: float = 0.0) -> dict[float, float]:
+                          wind_down: float = 0.0, design_airspeed: float | None = None) -> dict[float, float]:
     """Growth rate [1/s] (``h2_lmi.delayed_growth_rate``: the master's 0.01 s steps, its two-step
     coupling delay, the 13 rad/s servos) of the normal aircraft under ``K`` at each airspeed
     (default ``s.robustness_airspeeds``) in a steady vertical wind ``wind_down`` [m/s, down
-    positive]; negative: stable."""
+    positive]; negative: stable. With ``design_airspeed`` [m/s], the law's side velocity is
+    scaled by it over the airspeed (``scaled_side_velocity_gains``)."""
     bandwidth = citation().bandwidth
     rates = {}
     for V in airspeeds or s.robustness_airspeeds:
         plant = augmented_vertices(s, linear_vertices(s, V, (None,), wind_down))[0][0]
-        rates[V] = lmi.delayed_growth_rate(plant, K, bandwidth, 0.01, 2)
+        K_V = K if design_airspeed is None else scaled_side_velocity_gains(K, design_airspeed, V)
+        rates[V] = lmi.delayed_growth_rate(plant, K_V, bandwidth, 0.01, 2)
     return rates
+
+
+def growth_rate_sources(s: H2Settings, K: np.ndarray, airspeed: float, wind_down: float = 0.0) -> dict[str, float]:
+    """What makes the normal aircraft's loop under ``K`` grow at ``airspeed`` [m/s] (in the
+    vertical wind ``wind_down``): its growth rate [1/s] on the bare continuous plant (the
+    design's loop), through the servos, and sampled with the master's two-step delay too."""
+    plant = augmented_vertices(s, linear_vertices(s, airspeed, (None,), wind_down))[0][0]
+    bandwidth = citation().bandwidth
+    return {"plant": lmi.continuous_growth_rate(plant, K),
+            "servos": lmi.continuous_growth_rate(plant, K, bandwidth),
+            "servos, delay": lmi.delayed_growth_rate(plant, K, bandwidth, 0.01, 2)}
+
+
+def vertical_gust_peaks(s: H2Settings, K: np.ndarray, airspeed: float, gust: float, duration: float = 4.0,
+                        step: float = 0.01, delay_steps: int = 2) -> tuple[float, np.ndarray]:
+    """(largest |q| [rad/s], largest |deflection| of each surface [rad]) of the normal aircraft's
+    linear loop under ``K`` at ``airspeed`` [m/s] after a step of ``gust`` [m/s] in the body-z
+    wind W_bz (eq. 16's reversal: 10.55 m/s up to 10.54 m/s down, 21.1 m/s), sampled every
+    ``step`` with the master's delay and the servos, no travel limits: what the law asks of the
+    surfaces, to compare with their travel."""
+    plant = augmented_vertices(s, linear_vertices(s, airspeed, (None,)))[0][0]
+    n, m, bw = plant.A.shape[0], plant.B.shape[1], citation().bandwidth
+    A_c = np.block([[plant.A, plant.B, plant.G[:, -1:]], [np.zeros((m, n)), -bw * np.eye(m), np.zeros((m, 1))]])
+    B_c = np.vstack([np.zeros((n, m)), bw * np.eye(m), np.zeros((0, m))])
+    M = expm(np.block([[A_c, B_c], [np.zeros((m + 1, n + 2 * m + 1))]]) * step)
+    A_d, B_d, G_d = M[:n + m, :n + m], M[:n + m, n + m + 1:], M[:n + m, n + m]
+    x, queue = np.zeros(n + m), [np.zeros(m)] * delay_steps
+    q_index = len(lmi.AUGMENTED_NAMES) + STATE_NAMES.index("q")
+    q_peak, u_peak = 0.0, np.zeros(m)
+    for _ in range(round(duration / step)):
+        queue.append(K @ x[:n])
+        x = A_d @ x + B_d @ queue.pop(0) + G_d * gust
+        q_peak, u_peak = max(q_peak, abs(x[q_index])), np.maximum(u_peak, np.abs(x[n:]))
+    return q_peak, u_peak
 
 
 def verified(name: str, law: LawResult) -> None:

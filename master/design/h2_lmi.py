@@ -66,12 +66,15 @@ def augment(A_p: np.ndarray, B_p: np.ndarray, G_p: np.ndarray, C_p: np.ndarray, 
     return Plant(A, B, G)
 
 
-def weights(c11: Sequence[float], d1: float, n_states: int, n_inputs: int) -> tuple[np.ndarray, np.ndarray]:
-    """C_1, D_1 of eq. 47: C_11 = diag(c11) on the five augmented states, D_1 = d1 [0; I]."""
+def weights(c11: Sequence[float], d1: Sequence[float], n_states: int, n_inputs: int) -> tuple[np.ndarray, np.ndarray]:
+    """C_1, D_1 of eq. 47: C_11 = diag(c11) on the five augmented states, D_1 = [0; diag(d1)]
+    (one weight per input)."""
+    if len(d1) != n_inputs:
+        raise ValueError(f"D_1: {len(d1)} surface weights for {n_inputs} inputs")
     na = len(AUGMENTED_NAMES)
     C1 = np.zeros((na + n_inputs, n_states))
     C1[:na, :na] = np.diag(c11)
-    D1 = np.vstack([np.zeros((na, n_inputs)), d1 * np.eye(n_inputs)])
+    D1 = np.vstack([np.zeros((na, n_inputs)), np.diag(np.asarray(d1, dtype=float))])
     return C1, D1
 
 
@@ -168,6 +171,18 @@ def common_law(plants: Sequence[Plant], C1_s: np.ndarray, D1: np.ndarray, margin
                  cp.bmat([[Y, pl.G], [pl.G.T, Q]]) >> margin * np.eye(n + pl.G.shape[1])]
     report = _solve(cp.Problem(cp.Minimize(nu_sq), cons), solver, tolerance)
     return Z.value @ np.linalg.inv(Y.value), float(np.sqrt(nu_sq.value)), report
+
+
+def continuous_growth_rate(plant: Plant, K: np.ndarray, bandwidth: float | None = None) -> float:
+    """Largest real part [1/s] of the continuous closed loop u = K x_a: on the bare plant (the
+    design's loop), or through first-order servos of ``bandwidth`` [rad/s]. With
+    ``delayed_growth_rate`` it separates what the plant, the servos and the master's sampling
+    and delay each contribute to a growth rate."""
+    if bandwidth is None:
+        return float(np.max(np.linalg.eigvals(plant.A + plant.B @ K).real))
+    m = plant.B.shape[1]
+    A = np.block([[plant.A, plant.B], [bandwidth * K, -bandwidth * np.eye(m)]])
+    return float(np.max(np.linalg.eigvals(A).real))
 
 
 def delayed_growth_rate(plant: Plant, K: np.ndarray, bandwidth: float, step: float, delay_steps: int) -> float:
