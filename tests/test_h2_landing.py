@@ -139,15 +139,16 @@ def test_reliable_h2_holds_the_centreline_in_the_lateral_turbulence(fmu_dir, roo
     assert _in_box(run.summary["touchdown"]), run.summary["touchdown"]
 
 
-def test_reliable_h2_lands_through_the_microburst_and_goes_around_by_default(fmu_dir, root):
-    """scenarios/landing/microburst.toml ([Liao2005] eq. 16). Without the go-around the law holds
-    the path through the updraft at the thrust floor, the airspeed rising to 81 m/s, and through
-    the reversal at 300 ft: |d_lon| at most 10 m on the glide path (the issue's wind-shear check;
-    measured 3.5 m), touchdown in the box. With the side velocity as designed (not scaled by the
-    airspeed) the lateral loop is unstable there and it rolls over: first contact a wingtip
-    before the threshold. With the go-around (on by default: the updraft's sudden alpha reaches
-    alpha_max at 510 ft) it climbs away wings level to go_around_height and flies level at
-    V_glide: no touchdown by the end of the flight (200 s), alpha back near trim."""
+def test_reliable_h2_lands_through_the_microburst_and_goes_around_when_asked(fmu_dir, root):
+    """scenarios/landing/microburst.toml ([Liao2005] eq. 16). The paper's law (the default, no
+    go-around) holds the path through the updraft at the thrust floor, the airspeed rising to
+    81 m/s, and through the reversal at 300 ft: |d_lon| at most 10 m on the glide path (the
+    issue's wind-shear check; measured 3.5 m), touchdown in the box. With the side velocity as
+    designed (not scaled by the airspeed) the lateral loop is unstable there and it rolls over:
+    first contact a wingtip before the threshold. With the go-around (ours, `go_around=true`:
+    the updraft's sudden alpha reaches alpha_max at 510 ft) it climbs away wings level to
+    go_around_height and flies level at V_glide: no touchdown by the end of the flight (200 s),
+    alpha back near trim."""
     from ftfc.run import run_scenario
     from ftfc_fmus.common.aircraft import citation
     from ftfc_fmus.controller.h2 import GO_AROUND, H2Config
@@ -155,18 +156,18 @@ def test_reliable_h2_lands_through_the_microburst_and_goes_around_by_default(fmu
     sc = load_scenario(root / "scenarios" / "landing" / "microburst.toml")
     signals = RECORD + ["airframe.phi", "airframe.alpha", "airframe.V", "controller.mode"]
     glide_of = GlidePath.of(RunwaySettings(**sc.runway)).x_flare
-    paper = run_scenario(sc, controller="H2", fmu_dir=fmu_dir, build=False, plots=False, record=signals,
-                         parameters={"controller.go_around": False})
+    paper = run_scenario(sc, controller="H2", fmu_dir=fmu_dir, build=False, plots=False, record=signals)
     r = paper.results
     glide = (r["runway.x_runway"] < glide_of) & (r.time > 0.0)
     assert _in_box(paper.summary["touchdown"])
     assert abs(r["runway.d_lon"][glide]).max() <= 10.0
     assert r["airframe.V"].max() > 78.0
     unscaled = run_scenario(sc, controller="H2", fmu_dir=fmu_dir, build=False, plots=False, record=signals,
-                            parameters={"controller.go_around": False, "controller.scaled_side_velocity": False})
+                            parameters={"controller.scaled_side_velocity": False})
     td = unscaled.summary["touchdown"]
     assert td is not None and td["contact"] != "main_gear" and td["x_runway"] < 0.0
-    run = run_scenario(sc, controller="H2", fmu_dir=fmu_dir, build=False, plots=False, record=signals)
+    run = run_scenario(sc, controller="H2", fmu_dir=fmu_dir, build=False, plots=False, record=signals,
+                       parameters={"controller.go_around": True})
     r = run.results
     assert run.summary["touchdown"] is None
     around = r["controller.mode"] == GO_AROUND

@@ -135,9 +135,9 @@ def test_thrust_stops_at_the_speed_brakes_and_its_integral_does_not_wind_up():
     """10 m/s too fast on the 6 deg path for 10 s: the command stays at -speed_brake_drag (the
     data file's [approach]) and the airspeed integral is held there, so 1 m/s too slow the
     thrust leaves the floor within 2 s (an integral wound up over the 10 s would hold it there
-    for about 90 s). The paper's law (go_around off): with it on, this overspeed at the floor
-    starts a go-around (next test)."""
-    law = H2Law(H2Config(go_around=False))
+    for about 90 s). The paper's law (go_around off, the default): with it on, this overspeed at
+    the floor starts a go-around (below)."""
+    law = H2Law()
     s = _on_the_glide_path(law, -math.radians(6.0))
     s.thrust_applied = law.gains.thrust
     gamma = -math.radians(6.0)
@@ -164,13 +164,22 @@ def _overspeed_on_the_glide_path(law: H2Law, excess: float) -> Inputs:
     return s
 
 
+def test_the_go_around_is_off_by_default_and_overspeed_at_the_thrust_floor_stays_on_the_path():
+    law = H2Law()
+    assert not law.config.go_around          # the paper's law
+    s = _overspeed_on_the_glide_path(law, 10.0)
+    for k in range(1000):
+        law.step(s, 0.01 * k, 0.01)
+    assert law.go_around_start is None and law.mode == MODES.index("glide")
+
+
 def test_overspeed_at_the_thrust_floor_starts_the_go_around_and_its_climb():
     """10 m/s too fast with the thrust at its floor: the go-around starts at the step after the
     floor is reached and holds (mode 3); its reference climbs from the height it began at, at
     go_around_climb, and levels at go_around_height. 4 m/s too fast (below go_around_dV) it
     stays on the path; alpha at alpha_max starts it at once."""
-    cfg = H2Config()
-    law = H2Law()
+    cfg = H2Config(go_around=True)
+    law = H2Law(cfg)
     s = _overspeed_on_the_glide_path(law, 10.0)
     floor = -law.aircraft.approach["speed_brake_drag"]
     modes, thrusts = [], []
@@ -184,7 +193,7 @@ def test_overspeed_at_the_thrust_floor_starts_the_go_around_and_its_climb():
     assert h0 == 200.0 and t0 == pytest.approx(0.01 * first)
     assert law.references(s, t0 + 10.0) == pytest.approx((200.0 + 10.0 * cfg.go_around_climb, cfg.go_around_climb))
     assert law.references(s, t0 + 60.0) == (cfg.go_around_height, 0.0)
-    slower = H2Law()
+    slower = H2Law(cfg)
     s = _overspeed_on_the_glide_path(slower, cfg.go_around_dV - 1.0)
     for k in range(1000):
         slower.step(s, 0.01 * k, 0.01)

@@ -20,7 +20,7 @@ once hdot_ref < 0 (it stays on), flare below ``h_flare``
 above the runway (the references h_ref, hdot_ref of the runway signals give the path; the mode
 selects the airspeed reference and is an output).
 
-Go-around (ours, not [Liao2005]; ``go_around``, on by default): when the approach is no longer
+Go-around (ours, not [Liao2005]; ``go_around``, off by default: the paper's law): when the approach is no longer
 stabilized (before the flare the airspeed more than ``go_around_dV`` above V_glide with the
 thrust at its floor: a shear the airspeed hold cannot absorb, whose path is held only by
 trading it into airspeed; or alpha at the data file's
@@ -108,9 +108,9 @@ class H2Config:
     tau_engage: float = param(2.0, "s", "time constant with which the engagement residual fades out")
     tau_path: float = param(3.0, "s", "time constant of the low pass on the path angle that shifts the pitch "
                                       "reference (trim pitch + path angle)")
-    go_around: bool = param(True, None, "go around when the approach is not stabilized (ours, not [Liao2005]): "
-                                        "before the flare the airspeed go_around_dV above V_glide with the thrust at "
-                                        "its floor, or alpha at alpha_max (false: the paper's law throughout)")
+    go_around: bool = param(False, None, "go around when the approach is not stabilized (ours, not [Liao2005]): "
+                                         "before the flare the airspeed go_around_dV above V_glide with the thrust at "
+                                         "its floor, or alpha at alpha_max (false, the default: the paper's law)")
     go_around_dV: float = param(5.0, "m/s", "airspeed excess over V_glide (with the thrust at its floor, before the "
                                             "flare) that starts the go-around")
     go_around_climb: float = param(6.0, "m/s", "climb rate of the go-around's height reference")
