@@ -1,6 +1,7 @@
 """pythonfmu adapter of the wind: Wind.fmu (no physics here).
 
-Parameters: ``model.WindSettings`` (declared once there). Inputs ``contract.WIND_INPUTS``
+Parameters: ``model.WindSettings`` (declared once there) and ``compiled`` (the compiled
+kernel, compiled.py; ``common.kernels``). Inputs ``contract.WIND_INPUTS``
 (h, V, psi from the airframe), outputs ``contract.WIND_OUTPUTS``. An input set in
 initialization mode restarts the model, so the initial outputs belong to the initial inputs.
 """
@@ -12,7 +13,9 @@ from operator import itemgetter
 from ..common.aircraft import citation
 from ..common.contract import WIND_INPUTS, WIND_OUTPUTS
 from ..common.fmi import ComponentSlave, ParameterError
+from ..common.kernels import PARAMETER_TEXT
 from ..common.parameters import config_from, parameters_of
+from .compiled import CompiledWindModel, wind_model
 from .model import WindModel, WindSettings
 
 _inputs_of = itemgetter(*WIND_INPUTS)
@@ -28,13 +31,14 @@ class Wind(ComponentSlave):
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
         self.declare_parameters(parameters_of(WindSettings))
+        self.boolean("compiled", True, "parameter", PARAMETER_TEXT)
         ac = citation()
         starts = {"h": ac.trim_altitude, "V": ac.trim_airspeed, "psi": ac.trim_heading}
         for name in WIND_INPUTS:
             self.signal(name, "input", starts[name])
         for name in WIND_OUTPUTS:
             self.signal(name, "output")
-        self._model = None
+        self._model: WindModel | CompiledWindModel | None = None
         self._initial_inputs = None
 
     def initialize(self) -> None:
@@ -42,7 +46,7 @@ class Wind(ComponentSlave):
             settings = config_from(WindSettings, self.__dict__)
         except ValueError as exc:
             raise ParameterError(str(exc)) from None
-        self._model = WindModel(settings)
+        self._model = wind_model(WindModel(settings), self.compiled)
         self._initial_inputs = _inputs_of(self.__dict__)
         self.__dict__.update(zip(WIND_OUTPUTS, self._model.start(0.0, *self._initial_inputs)))
 
