@@ -4,26 +4,43 @@
 
 Prints, per communication step, the model-level cost of WindModel.step (moderate
 turbulence, descending at 4 m/s through 600 m with the airspeed jittering as in turbulence:
-default tolerances; and with both tolerances 0, coefficients recomputed every step) and of
+default tolerances; and with both tolerances 0, coefficients recomputed every step), in Python
+and on the compiled kernel (fmus/wind/wind_kernel.c, compiled here), and of
 AirframeModel.step + output_values, and the same through fmpy (doStep + batched get/set of
-each FMU). With --system, also the wall time of 60 s of the default system (airframe,
-actuators, identifier, PI controller) through the master without and with a wind instance
-(contract.WIND_CONNECTIONS added; the lead's scenario integration will do the same).
+each FMU; Wind.fmu with its parameter ``compiled`` false and true). With --system, also the
+wall time of 60 s of the default system (airframe, actuators, identifier, PI controller)
+through the master without and with a wind instance (contract.WIND_CONNECTIONS added; the
+lead's scenario integration will do the same).
 Wall-clock ratios from one run on a shared machine.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import math
+import tempfile
 import time
+from pathlib import Path
 
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
-from ftfc.build import DEFAULT_OUT, build_all
+from ftfc.build import DEFAULT_OUT, build_all, compile_kernel
 from ftfc_fmus.airframe.model import AirframeModel
 from ftfc_fmus.airframe.trim import trim
+from ftfc_fmus.wind.compiled import CompiledWindModel
 from ftfc_fmus.wind.model import WindModel, WindSettings
+
+WIND_KERNEL = Path(__file__).resolve().parents[1] / "fmus" / "wind" / "wind_kernel.c"
+
+
+def wind_kernel_step():
+    """The ``step`` of the wind kernel compiled from its source into a temporary folder."""
+    path = compile_kernel(WIND_KERNEL, Path(tempfile.mkdtemp(prefix="wind_cost_")))
+    spec = importlib.util.spec_from_file_location("wind_kernel", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.step
 
 
 def per_step(fn, steps: int) -> float:
@@ -47,16 +64,19 @@ def model_costs(steps: int) -> dict[str, float]:
         model.output_values(model.step(x, t.de, 0.0, 0.0, t.thrust, 0.01, 1, wind), t.de, 0.0, 0.0, t.thrust, wind)
 
     costs = {"airframe model step + outputs": per_step(airframe, steps)}
+    kernel_step = wind_kernel_step()
     for label, exact in (("wind model step (default tolerances)", False), ("wind model step (exact every step)", True)):
         tolerances = {"coefficient_tolerance": 0.0, "airspeed_tolerance": 0.0} if exact else {}
-        w = WindModel(WindSettings(turbulence=2, **tolerances))
-        w.start(0.0, 600.0, 80.0, 0.0)
+        for path in ("python", "compiled"):
+            w = WindModel(WindSettings(turbulence=2, **tolerances))
+            w.start(0.0, 600.0, 80.0, 0.0)
+            w = CompiledWindModel(w, kernel_step) if path == "compiled" else w
 
-        def wind_step(k, w=w):
-            V = 80.0 + 2.0 * math.sin(0.003 * k) + 0.1 * (k % 7 - 3)
-            w.step(0.01 * k, 0.01, 600.0 - 0.04 * (k % 5000), V, 0.0)
+            def wind_step(k, w=w):
+                V = 80.0 + 2.0 * math.sin(0.003 * k) + 0.1 * (k % 7 - 3)
+                w.step(0.01 * k, 0.01, 600.0 - 0.04 * (k % 5000), V, 0.0)
 
-        costs[label] = per_step(wind_step, steps)
+            costs[f"{label}, {path}"] = per_step(wind_step, steps)
     return costs
 
 
@@ -68,7 +88,10 @@ def fmu_cost(path, inputs: list[str], outputs: list[str], params: dict, steps: i
     fmu.instantiate()
     fmu.setupExperiment(startTime=0.0)
     for name, value in params.items():
-        fmu.setInteger([vr[name]], [value])
+        if isinstance(value, bool):
+            fmu.setBoolean([vr[name]], [value])
+        else:
+            fmu.setInteger([vr[name]], [value])
     fmu.enterInitializationMode()
     fmu.exitInitializationMode()
     ins, outs = [vr[n] for n in inputs], [vr[n] for n in outputs]
@@ -128,12 +151,14 @@ def main() -> None:
     from ftfc_fmus.common.contract import AIRFRAME_INPUTS, AIRFRAME_OUTPUTS, WIND_INPUTS, WIND_OUTPUTS
     costs["Airframe.fmu doStep + get/set (fmpy)"] = fmu_cost(DEFAULT_OUT / "Airframe.fmu", list(AIRFRAME_INPUTS),
                                                              list(AIRFRAME_OUTPUTS), {}, steps // 4)
-    costs["Wind.fmu doStep + get/set (fmpy)"] = fmu_cost(DEFAULT_OUT / "Wind.fmu", list(WIND_INPUTS),
-                                                         list(WIND_OUTPUTS), {"turbulence": 2}, steps // 4)
+    for compiled in (False, True):
+        costs[f"Wind.fmu doStep + get/set (fmpy), compiled {str(compiled).lower()}"] = fmu_cost(
+            DEFAULT_OUT / "Wind.fmu", list(WIND_INPUTS), list(WIND_OUTPUTS), {"turbulence": 2, "compiled": compiled},
+            steps // 4)
     base = costs["airframe model step + outputs"]
     for label, c in costs.items():
         print(f"{label:45s} {c * 1e6:8.2f} us   {c / base:5.2f} x airframe model")
-    ratio = costs["Wind.fmu doStep + get/set (fmpy)"] / costs["Airframe.fmu doStep + get/set (fmpy)"]
+    ratio = costs["Wind.fmu doStep + get/set (fmpy), compiled true"] / costs["Airframe.fmu doStep + get/set (fmpy)"]
     print(f"Wind.fmu / Airframe.fmu per step through fmpy: {ratio:.2f}")
     if args.system:
         system_costs()
