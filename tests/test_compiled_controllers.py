@@ -1,5 +1,5 @@
 """The controllers' compiled kernel (fmus/controller/controller_kernel.c: the PI, the ANDI, the
-INDI and the ANSC law's whole step) against the pure-Python laws it restates, bit for bit, and
+INDI, the ANSC and the SAMI law's whole step) against the pure-Python laws it restates, bit for bit, and
 its fallback."""
 
 from __future__ import annotations
@@ -18,10 +18,11 @@ from ftfc_fmus.controller import compiled
 from ftfc_fmus.controller.andi import MOMENT_ESTIMATES, ANDILaw, EngageConfig, GuardConfig
 from ftfc_fmus.controller.ansc import ANSCGains, ANSCLaw, NetworkConfig
 from ftfc_fmus.controller.common import CommonConfig, ControllerInputs
+from ftfc_fmus.controller.h2 import H2Law
 from ftfc_fmus.controller.indi import INDIConfig, INDILaw
 from ftfc_fmus.controller.pi import PIGains, PILaw
 from ftfc_fmus.controller.rotational import RateLoopGains
-from ftfc_fmus.controller.sami import SAMILaw
+from ftfc_fmus.controller.sami import AdaptationConfig, SAMIGains, SAMILaw
 
 ROOT = Path(__file__).resolve().parent.parent
 AERO = citation().aero
@@ -50,6 +51,18 @@ LAWS = {
     "ANSC, its paper's update (no composite learning), other network": lambda: ANSCLaw(
         ANSCGains(composite=False, gamma_p=30.0, eta_q=0.0, eps_r=0.02), NetworkConfig(width=0.5, bias=1.0)),
     "ANSC, the DI baseline (no compensation)": lambda: ANSCLaw(ANSCGains(compensation=False)),
+    "SAMI": lambda: SAMILaw(),
+    "SAMI, rate difference, filtered, Gauss-Seidel, frozen on saturation, no hedging": lambda: SAMILaw(
+        adaptation=AdaptationConfig(measured_acceleration=False, prediction_filter=30.0, prediction_delay=0,
+                                    freeze_on_saturation=True, hedge_saturation=False, dead_zone_prediction=0.5)),
+    "SAMI, tracking laws only, no servo regressor, no feedforward, other gains": lambda: SAMILaw(
+        SAMIGains(kh_p=6.0, lam_p=1.5, kh_q=4.0, lam_q=1.0, kh_r=3.0, lam_r=0.5, feedforward=False),
+        AdaptationConfig(prediction=False, servo_regressor=False, dead_zone=0.0, dead_zone_r=0.01, wn_e=8.0,
+                         u_ref=0.1, gamma_ca=1.0, d_min=0.5, d_max=1.2, ca_bound=0.2, q_r=1.0)),
+    "SAMI, prediction alone (frozen tracking laws), slow rate, measured and filtered": lambda: SAMILaw(
+        adaptation=AdaptationConfig(freeze_on_saturation=True, dead_zone=10.0, dead_zone_r=10.0,
+                                    prediction_rate=20.0, prediction_filter=50.0, dead_zone_prediction=0.0)),
+    "SAMI, the non-adaptive baseline": lambda: SAMILaw(adaptation=AdaptationConfig(adapt=False)),
 }
 
 
@@ -82,6 +95,10 @@ def _state(law) -> dict:
     if isinstance(law, ANSCLaw):
         error = law.inversion_error
         state["inversion_error"] = (error.delta, error._prev, error._difference.previous)
+    if isinstance(law, SAMILaw):
+        for part in ("adaptation", "servo", "measurement"):
+            state[part] = dict(vars(getattr(law, part)))
+        state["measurement"]["_difference"] = law.measurement._difference.previous
     return state
 
 
@@ -109,6 +126,11 @@ def test_controller_kernel_is_the_python_law_bit_for_bit(controller_kernel, name
         learned = [w != 0.0 for weights in python.weights for w in weights]
         assert all(learned) if python.gains.compensation else not any(learned)
         assert all(e != 0.0 for e in python.prediction_error) == (python.gains.compensation and python.gains.composite)
+    if isinstance(python, SAMILaw):
+        adapted = python.adaptation
+        cfg = python.adapt_config
+        assert (adapted.D != [1.0, 1.0, 1.0] and adapted.C[0] != [1.0, 0.0, 0.0]) == cfg.adapt
+        assert all(e != 0.0 for e in python.eps) == (cfg.adapt and cfg.prediction)
 
 
 @pytest.mark.parametrize("name", [name for name in LAWS if name.startswith("INDI")])
@@ -121,7 +143,8 @@ def test_the_compiled_indi_law_follows_a_change_of_step_size(controller_kernel, 
         assert fast._coef_h == h and fast._coef == python._coef
 
 
-@pytest.mark.parametrize("name", ["ANDI, engaged at 1 s", "INDI", "ANSC"])
+@pytest.mark.parametrize("name", ["ANDI, engaged at 1 s", "INDI", "ANSC", "SAMI",
+                                  "SAMI, rate difference, filtered, Gauss-Seidel, frozen on saturation, no hedging"])
 def test_a_copy_of_the_compiled_law_goes_on_as_the_python_law(controller_kernel, monkeypatch, name):
     monkeypatch.setattr(compiled, "KERNEL", controller_kernel)
     monkeypatch.setenv(kernels.ENVIRONMENT_VARIABLE, "auto")      # this test chooses the path itself
@@ -138,13 +161,20 @@ def test_a_copy_of_the_compiled_law_goes_on_as_the_python_law(controller_kernel,
 def test_the_verified_python_source_is_todays():
     assert compiled.python_source_fingerprint() == compiled.VERIFIED_SOURCE, (
         "a controller source file (common, pi, rotational, andi, indi, ansc, inversion_error, onboard_model, "
-        "atmosphere) changed: restate "
+        "atmosphere, sami, sami_prediction) changed: restate "
         "any change in controller_kernel.c, run this file, then set compiled.VERIFIED_SOURCE to "
         f"{compiled.python_source_fingerprint()}")
 
 
 def test_laws_the_kernel_does_not_implement_run_in_python(controller_kernel, monkeypatch):
-    assert "law type SAMILaw" == compiled.unsupported_reason(SAMILaw())
+    assert "law type H2Law" == compiled.unsupported_reason(H2Law())
+    assert compiled.unsupported_reason(SAMILaw()) is None
+    law = SAMILaw()
+    law.servo.notch = 1.0
+    assert compiled.unsupported_reason(law) == "servo ServoLag"
+    law = SAMILaw()
+    law.measurement._difference.extra = 1.0
+    assert compiled.unsupported_reason(law) == "measurement's rate difference"
     law = INDILaw()
     law.notch = 1.0
     assert "notch" in compiled.unsupported_reason(law)
@@ -154,6 +184,7 @@ def test_laws_the_kernel_does_not_implement_run_in_python(controller_kernel, mon
     assert compiled.unsupported_reason(law) == "inversion error InversionError"
     monkeypatch.setattr(compiled, "sys", SimpleNamespace(version_info=(3, 12, 0)))
     assert compiled.unsupported_reason(ANSCLaw()).startswith("Python 3.12 or later (sum() of floats is compensated")
+    assert compiled.unsupported_reason(SAMILaw()).startswith("Python 3.12 or later (sum() of floats is compensated")
     monkeypatch.undo()
     assert compiled.unsupported_reason(ANDILaw(engage=EngageConfig(engage_on_convergence=True))) == \
         "engage_on_convergence"
@@ -164,16 +195,18 @@ def test_laws_the_kernel_does_not_implement_run_in_python(controller_kernel, mon
     monkeypatch.setenv(kernels.ENVIRONMENT_VARIABLE, "auto")      # this test chooses the path itself
     assert not compiled.runs_compiled(compiled.compiled_law(PILaw(), enabled=False))
     assert compiled.runs_compiled(compiled.compiled_law(INDILaw()))
+    assert compiled.runs_compiled(compiled.compiled_law(SAMILaw()))
     monkeypatch.setenv(kernels.ENVIRONMENT_VARIABLE, "python")
     assert not compiled.runs_compiled(compiled.compiled_law(INDILaw()))                 # FTFC_KERNELS=python
+    assert not compiled.runs_compiled(compiled.compiled_law(SAMILaw()))
     monkeypatch.setenv(kernels.ENVIRONMENT_VARIABLE, "auto")
     monkeypatch.setattr(compiled, "VERIFIED_SOURCE", "0" * 64)
     assert not compiled.runs_compiled(compiled.compiled_law(PILaw()))       # fingerprint: Python
     monkeypatch.setenv(kernels.ENVIRONMENT_VARIABLE, "compiled")
     with pytest.raises(kernels.KernelUnavailable, match="controller PI: the compiled kernel does not implement"):
         compiled.compiled_law(PILaw())
-    sami = SAMILaw()
-    assert compiled.compiled_law(sami) is sami and not compiled.runs_compiled(sami)     # no kernel: no error
+    h2 = H2Law()
+    assert compiled.compiled_law(h2) is h2 and not compiled.runs_compiled(h2)     # no kernel: no error
     with pytest.raises(kernels.KernelUnavailable, match="controller INDI: the compiled kernel does not implement"):
         compiled.compiled_law(INDILaw())
 
@@ -188,7 +221,7 @@ def test_controller_kernel_bad_input(controller_kernel):
         controller_kernel.step(params, law, object(), 0.0, 0.01)
 
 
-@pytest.mark.parametrize("law", ["PI", "ANDI", "INDI", "ANSC"])
+@pytest.mark.parametrize("law", ["PI", "ANDI", "INDI", "ANSC", "SAMI"])
 def test_the_controller_and_actuator_fmus_fly_the_same_flight_both_ways(fmu_dir, monkeypatch, law):
     from ftfc.run import run_scenario
 

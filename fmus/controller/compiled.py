@@ -1,5 +1,6 @@
 """The controllers' compiled path: ``controller_kernel.c`` (the whole step of the PI, the
-ANDI, the INDI and the ANSC law: ``RateLaw.step`` with the law's surfaces) as the law's ``step``.
+ANDI, the INDI, the ANSC and the SAMI law: ``RateLaw.step`` with the law's surfaces) as the
+law's ``step``.
 
 ``compiled_law(law, enabled)`` gives the law the FMU steps: ``law`` itself, whose ``step`` is
 the compiled kernel when the kernel is available and implements ``law``
@@ -10,12 +11,16 @@ calls the law's Python ``start`` and ``reset_integrators`` for those rare events
 results are the Python law's bit for bit (tests/test_compiled_controllers.py).
 
 The kernel implements exactly today's PI and ANDI laws with the time engagement, the INDI law
-(every ``INDIConfig`` option: the filters, ``u0_delay``, ``measured_acceleration``) and the
-ANSC law (every ``ANSCGains`` and ``NetworkConfig`` option) on CPython before 3.12: ANSC's
-Python sums floats with the builtin ``sum``, which 3.12 made a compensated sum, and the
-kernel restates 3.11's left-to-right one. A law of another type, with an attribute the kernel
-does not list, ANDI's ``engage_on_convergence``, or changed Python source
-(``VERIFIED_SOURCE``) runs in Python.
+(every ``INDIConfig`` option: the filters, ``u0_delay``, ``measured_acceleration``), and on
+CPython before 3.12 the ANSC law (every ``ANSCGains`` and ``NetworkConfig`` option) and the
+SAMI law (every ``SAMIGains`` and ``AdaptationConfig`` option: the tracking and prediction
+update laws with their dead zones and projections, hedging or freezing, the servo regressor,
+both acceleration sources, the filter, both prediction delays, ``adapt`` false): ANSC's and
+SAMI's Python sum floats with the builtin ``sum``, which 3.12 made a compensated sum, and the
+kernel restates 3.11's left-to-right one (from 0.0, in SAMI's ``SUM_ORDER``). A law of another
+type, with an attribute the kernel does not list (SAMI's adaptation, servo and measurement
+included), ANDI's ``engage_on_convergence``, or changed Python source (``VERIFIED_SOURCE``)
+runs in Python.
 """
 
 from __future__ import annotations
@@ -27,25 +32,27 @@ from dataclasses import fields
 
 from ..common import atmosphere
 from ..common.kernels import import_kernel, isa_parameters, select_kernel, shape_reason, source_fingerprint, unsupported
-from . import andi, ansc, common, indi, inversion_error, onboard_model, pi, rotational
+from . import andi, ansc, common, indi, inversion_error, onboard_model, pi, rotational, sami, sami_prediction
 from .andi import GUARDED, MOMENT_ESTIMATES, ANDILaw, EffectivenessGuard, GuardConfig
 from .ansc import AXIS_SURFACES, ANSCGains, ANSCLaw, NetworkConfig
 from .common import CommonConfig, RateLaw
 from .indi import INDIConfig, INDILaw
 from .inversion_error import InversionError
-from .onboard_model import DA, DE, DR, OnboardModel, RateDifference
+from .onboard_model import DA, DE, DR, OnboardModel, RateDifference, ServoLag
 from .pi import PIGains, PILaw
 from .rotational import RateLoopGains
+from .sami import SUM_ORDER, Adaptation, AdaptationConfig, SAMIGains, SAMILaw
+from .sami_prediction import AccelerationMeasurement
 
 KERNEL = import_kernel(__package__, "controller_kernel")
 """The compiled module, or why it is missing (``common.kernels.import_kernel``)."""
-VERIFIED_SOURCE = "ae9b19141965fb71ad52b297f0d301986326c6242609770bf60904ab25d2cf8c"
+VERIFIED_SOURCE = "c0b49ba10377bb4874be4cb37c8c55bf5c947c32ba4bef7024d3655bdfaa8824"
 """sha256 of the Python source files controller_kernel.c restates (common.py, pi.py,
-rotational.py, andi.py, indi.py, ansc.py, inversion_error.py, onboard_model.py and
-common/atmosphere.py,
+rotational.py, andi.py, indi.py, ansc.py, inversion_error.py, onboard_model.py,
+common/atmosphere.py, sami.py and sami_prediction.py,
 ``python_source_fingerprint``); the compiled path runs only while they match
 (tests/test_compiled_controllers.py checks it)."""
-LAWS = {PILaw: 0.0, ANDILaw: 1.0, INDILaw: 2.0, ANSCLaw: 3.0}
+LAWS = {PILaw: 0.0, ANDILaw: 1.0, INDILaw: 2.0, ANSCLaw: 3.0, SAMILaw: 4.0}
 """The law types the kernel implements, with their code in the parameter block (P_LAW)."""
 _RATE_LAW_ATTRIBUTES = frozenset({
     "config", "aircraft", "de_lim", "da_lim", "dr_lim", "started", "_reset_prev", "_h", "_g_cmd", "_g_beta",
@@ -59,9 +66,19 @@ _ATTRIBUTES = {
                                      "_effectiveness", "_w_prev", "wdot0", "u0"},
     ANSCLaw: _RATE_LAW_ATTRIBUTES | {"gains", "network", "model", "derivatives", "_axis_limits", "_axis_gains",
                                      "weights", "s", "nu_nn", "nu_s", "nu", "prediction_error", "inversion_error"},
+    SAMILaw: _RATE_LAW_ATTRIBUTES | {"gains", "adapt_config", "_ndi", "lam", "model", "derivatives", "adaptation",
+                                     "y", "_unlimited", "servo", "y_known", "_w_r_prev", "kh", "_cmd", "measurement",
+                                     "eps"},
 }
 _INVERSION_ERROR_ATTRIBUTES = frozenset({"_difference", "_prev", "delta"})
 _GUARD_ATTRIBUTES = frozenset({"config", "priors", "accepted", "rejections", "_bounds"})
+_SAMI_PARTS = {"adaptation": (Adaptation, frozenset({"config", "P", "gamma_e", "gamma_d", "e_limits", "C", "D", "E",
+                                                     "frozen"})),
+               "servo": (ServoLag, frozenset({"bandwidth", "_h", "_g", "position", "previous"})),
+               "measurement": (AccelerationMeasurement, frozenset({"filter_bandwidth", "_gf", "_filtered",
+                                                                   "_difference", "_a_prev", "_b_prev", "_h",
+                                                                   "_primed"}))}
+"""SAMI's parts the kernel reads and writes, with their types and instance attributes."""
 _CONFIG_FIELDS = {CommonConfig: ("tau_cmd", "tau_beta", "k_beta", "ki_beta", "beta_feedforward",
                                  "turn_coordination"),
                   PIGains: ("kp_da", "ki_da", "kp_de", "ki_de", "kp_dr", "ki_dr"),
@@ -73,14 +90,20 @@ _CONFIG_FIELDS = {CommonConfig: ("tau_cmd", "tau_beta", "k_beta", "ki_beta", "be
                               "gamma_r", "eta_p", "eta_q", "eta_r", "compensation", "composite", "k_eps_p", "k_eps_q",
                               "k_eps_r", "eps_dead"),
                   NetworkConfig: ("width", "bias", "p_scale", "q_scale", "r_scale", "beta_scale", "pdot_scale",
-                                  "qdot_scale")}
+                                  "qdot_scale"),
+                  SAMIGains: ("kh_p", "lam_p", "kh_q", "lam_q", "kh_r", "lam_r", "feedforward"),
+                  AdaptationConfig: ("adapt", "wn_e", "u_ref", "gamma_ca", "q_p", "q_q", "q_r", "d_min", "d_max",
+                                     "ca_bound", "freeze_on_saturation", "hedge_saturation", "servo_regressor",
+                                     "dead_zone", "dead_zone_r", "prediction", "prediction_rate", "prediction_filter",
+                                     "prediction_delay", "measured_acceleration", "dead_zone_prediction")}
 """The fields of each configuration the kernel reads (PIGains and RateLoopGains in the order of
 its parameter block); a configuration with other fields runs in Python."""
 
 
 def python_source_fingerprint() -> str | None:
     """The fingerprint of the Python code the kernel restates (None: source unreadable)."""
-    return source_fingerprint(common, pi, rotational, andi, indi, ansc, inversion_error, onboard_model, atmosphere)
+    return source_fingerprint(common, pi, rotational, andi, indi, ansc, inversion_error, onboard_model, atmosphere,
+                              sami, sami_prediction)
 
 
 _FINGERPRINT = python_source_fingerprint()
@@ -93,6 +116,8 @@ def _configuration_reason(law: RateLaw) -> str | None:
         configs.append(law.indi)
     if isinstance(law, ANSCLaw):
         configs.append(law.network)
+    if isinstance(law, SAMILaw):
+        configs += [law.adapt_config, law._ndi]
     for config in configs:
         names = _CONFIG_FIELDS.get(type(config))
         if names is None or {f.name for f in fields(config)} != set(names):
@@ -116,6 +141,24 @@ def _ansc_reason(law: ANSCLaw) -> str | None:
     return None
 
 
+def _sami_reason(law: SAMILaw) -> str | None:
+    """Why the kernel cannot step the SAMI law ``law`` beyond its attributes (None: it can)."""
+    if sys.version_info >= (3, 12):
+        return "Python 3.12 or later (sum() of floats is compensated; the kernel restates 3.11's sum)"
+    if (DE, DA, DR) != (0, 1, 2) or sorted(SUM_ORDER) != [0, 1, 2]:
+        return "surface order"
+    for name, (kind, attributes) in _SAMI_PARTS.items():
+        part = getattr(law, name)
+        if type(part) is not kind or set(vars(part)) != attributes:
+            return f"{name} {type(part).__name__}"
+    if law.adaptation.config is not law.adapt_config:
+        return "adaptation's configuration"
+    difference = law.measurement._difference
+    if type(difference) is not RateDifference or set(vars(difference)) != {"previous"}:
+        return "measurement's rate difference"
+    return None
+
+
 def unsupported_reason(law: RateLaw) -> str | None:
     """Why the kernel cannot step ``law`` (None: it can)."""
     kind = type(law)
@@ -124,15 +167,19 @@ def unsupported_reason(law: RateLaw) -> str | None:
     reason = shape_reason(law, kind, _ATTRIBUTES[kind], "law")
     if reason is not None:
         return reason
-    if law.reads_reset != (kind is not ANSCLaw):        # ANSC alone has no reset input
+    if law.reads_reset != (kind not in (ANSCLaw, SAMILaw)):        # ANSC and SAMI have no reset input
         return f"reads_reset {law.reads_reset}"
     reason = _configuration_reason(law)
     if reason is not None:
         return reason
-    if kind in (ANDILaw, INDILaw, ANSCLaw) and type(law.model) is not OnboardModel:
+    if kind in (ANDILaw, INDILaw, ANSCLaw, SAMILaw) and type(law.model) is not OnboardModel:
         return f"on-board model {type(law.model).__name__}"
     if kind is ANSCLaw:
         reason = _ansc_reason(law)
+        if reason is not None:
+            return reason
+    if kind is SAMILaw:
+        reason = _sami_reason(law)
         if reason is not None:
             return reason
     if kind is ANDILaw:
@@ -146,13 +193,13 @@ def unsupported_reason(law: RateLaw) -> str | None:
 
 
 def _rate_loop_parameters(law: RateLaw) -> list[float]:
-    """The rate-loop gains (ANDI, INDI) and the on-board model (ANDI, INDI, ANSC) of an
-    inversion law (zeros where a law has none: never read)."""
+    """The rate-loop gains (ANDI, INDI; SAMI's equivalent NDI gains) and the on-board model
+    (ANDI, INDI, ANSC, SAMI) of an inversion law (zeros where a law has none: never read)."""
     gains = [0.0] * 7
-    if isinstance(law, (ANDILaw, INDILaw)):
-        g = law.gains
+    if isinstance(law, (ANDILaw, INDILaw, SAMILaw)):
+        g = law._ndi if isinstance(law, SAMILaw) else law.gains
         gains = [g.kp_p, g.ki_p, g.kp_q, g.ki_q, g.kp_r, g.ki_r, 1.0 if g.feedforward else 0.0]
-    if not isinstance(law, (ANDILaw, INDILaw, ANSCLaw)):
+    if not isinstance(law, (ANDILaw, INDILaw, ANSCLaw, SAMILaw)):
         return gains + [0.0] * 7
     m = law.model
     return gains + [m.S, m.b, m.c, m.Ixx, m.Iyy, m.Izz, m.Ixz]
@@ -180,7 +227,12 @@ def _indi_parameters(law: RateLaw) -> list[float]:
 def _ansc_parameters(law: RateLaw) -> list[float]:
     """The ANSC part of the parameter block: the per-axis gains, the switches, the network,
     the inverse inertia, the axes' surface limits and indices and the data file's derivatives
-    (zeros for the other laws: never read)."""
+    (SAMI: the inverse inertia and the derivatives alone; zeros for the other laws and parts:
+    never read)."""
+    if isinstance(law, SAMILaw):
+        inverse = [value for row in law.model.inertia_inverse for value in row]
+        derivatives = [getattr(law.derivatives, name) for name in MOMENT_ESTIMATES]
+        return [0.0] * (18 + 3 + 8) + inverse + [0.0] * (6 + 3) + derivatives
     if not isinstance(law, ANSCLaw):
         return [0.0] * (18 + 3 + 8 + 9 + 6 + 3 + 16)
     g, n = law.gains, law.network
@@ -191,6 +243,25 @@ def _ansc_parameters(law: RateLaw) -> list[float]:
     limits = [value for pair in law._axis_limits for value in pair]
     derivatives = [getattr(law.derivatives, name) for name in MOMENT_ESTIMATES]
     return gains + switches + network + inverse + limits + list(AXIS_SURFACES) + derivatives
+
+
+def _sami_parameters(law: RateLaw) -> list[float]:
+    """The SAMI part of the parameter block: lambda, -A_h, the adaptation's constants, the
+    surfaces' sum order, the configuration's values and the servo and filter bandwidths
+    (zeros for the other laws: never read)."""
+    if not isinstance(law, SAMILaw):
+        return [0.0] * (6 * 3 + 6 + 16 + 2)
+    ad, c = law.adaptation, law.adapt_config
+    limits = [value for pair in ad.e_limits for value in pair]
+    values = [getattr(c, name) for name in _CONFIG_FIELDS[AdaptationConfig] if name not in _SAMI_TRIM_ONLY]
+    values[1] = c.u_ref ** 2                                    # the update law's u_ref ** 2
+    return [*law.lam, *law.kh, *ad.P, *ad.gamma_e, *ad.gamma_d, *limits, *SUM_ORDER, *values,
+            law.measurement.filter_bandwidth, law.servo.bandwidth]
+
+
+_SAMI_TRIM_ONLY = ("wn_e", "q_p", "q_q", "q_r", "prediction_filter")
+"""AdaptationConfig fields the kernel does not read: used at construction only (in the
+adaptation's constants P, gamma_e, gamma_d and the measurement's filter bandwidth)."""
 
 
 def kernel_parameters(law: RateLaw) -> bytes:
@@ -204,14 +275,14 @@ def kernel_parameters(law: RateLaw) -> bytes:
     gains = [0.0 if pi_gains is None else getattr(pi_gains, name) for name in _CONFIG_FIELDS[PIGains]]
     air = isa_parameters()
     values = [float(v) for v in frame + gains + _rate_loop_parameters(law) + _andi_parameters(law)
-              + _indi_parameters(law) + _ansc_parameters(law) + air]
+              + _indi_parameters(law) + _ansc_parameters(law) + _sami_parameters(law) + air]
     return struct.pack(f"{len(values)}d", *values)
 
 
 def compiled_law(law: RateLaw, enabled: bool = True) -> RateLaw:
     """``law``, stepping in the compiled kernel when it is enabled, available and implements
     ``law`` (its ``step`` then is the kernel's), else unchanged (``common.kernels``). A law
-    type the kernel has no step for (not in ``LAWS``: SAMI, H2, RFCS) is unchanged in every mode,
+    type the kernel has no step for (not in ``LAWS``: H2, RFCS) is unchanged in every mode,
     ``FTFC_KERNELS=compiled`` included: it has no compiled path to require."""
     if type(law) not in LAWS:
         return law

@@ -4,10 +4,12 @@
  * the virtual control of rotational.py, the guarded inversion of the on-board model of
  * onboard_model.py), of INDILaw (indi.py: the low-pass filters of the rate differences or
  * the measured accelerations and of the delayed measured positions, with their ZOH
- * coefficients, and the incremental inversion) or of ANSCLaw (ansc.py: the RBF features, the
+ * coefficients, and the incremental inversion), of ANSCLaw (ansc.py: the RBF features, the
  * sliding and network terms, the inversion of OnboardModel.accel_terms, the measured
  * inversion error of inversion_error.py and the weight updates; Python 3.11's sum(), see
- * compiled.py).
+ * compiled.py) or of SAMILaw (sami.py: the known forcing, the servo model of onboard_model.py,
+ * the prediction error of sami_prediction.py, the update laws with their dead zones and
+ * projections, the inversion with the adapted C_a, D, E; Python 3.11's sum() too).
  *
  * A statement of that Python code in C, operation for operation in the same order, so that
  * with -O2 -fno-fast-math -ffp-contract=off and the same libm (exp, sin, cos, pow, sqrt, log2,
@@ -16,9 +18,10 @@
  * typed here.
  *
  * The state stays the law object's: the kernel reads and writes the law's attributes (its
- * instance dict, the names of common.py, andi.py, indi.py and ansc.py; INDI's position history
- * is the law's deque, appended to by its own append; ANSC's weights are the law's lists, its
- * inversion error the law's InversionError) and the guard's, so everything that reads a law
+ * instance dict, the names of common.py, andi.py, indi.py, ansc.py and sami.py; INDI's position
+ * history is the law's deque, appended to by its own append; ANSC's weights are the law's lists,
+ * its inversion error the law's InversionError; SAMI's C_a, D, E are its Adaptation's lists, its
+ * servo and measurement the law's ServoLag and AccelerationMeasurement) and the guard's, so everything that reads a law
  * (the FMU adapter, FMU state save/restore, tests) sees the Python law. Rare events call the
  * law's own Python methods: start (the first step) and reset_integrators.
  *
@@ -47,10 +50,21 @@ enum {
     P_AXIS_LIMITS = P_INERTIA_INVERSE + 9, /* per axis: lo, hi of its surface */
     P_AXIS_SURFACES = P_AXIS_LIMITS + 6, /* per axis: its surface's index in (de, da, dr) */
     P_DERIVATIVES = P_AXIS_SURFACES + 3, /* the data file's 16, in the order of E_CL0 ... E_CNDR */
-    P_RHO0 = P_DERIVATIVES + 16, P_LAPSE, P_T0, P_EXPONENT, P_H_TROPOPAUSE, P_RHO_TROPOPAUSE, P_K_STRATOSPHERE,
+    P_SAMI_LAM = P_DERIVATIVES + 16, /* lambda per axis p, q, r */
+    P_SAMI_KH = P_SAMI_LAM + 3, /* -A_h per axis */
+    P_SAMI_WEIGHT = P_SAMI_KH + 3, /* Adaptation.P per axis */
+    P_SAMI_GAMMA_E = P_SAMI_WEIGHT + 3, /* per surface (de, da, dr) */
+    P_SAMI_GAMMA_D = P_SAMI_GAMMA_E + 3, /* per surface */
+    P_SAMI_E_LIMITS = P_SAMI_GAMMA_D + 3, /* per surface: lo, hi */
+    P_SAMI_ORDER = P_SAMI_E_LIMITS + 6, /* sami.py SUM_ORDER: the surfaces' indices */
+    P_SAMI_ADAPT = P_SAMI_ORDER + 3, P_SAMI_U_REF2, P_SAMI_GAMMA_CA, P_SAMI_D_MIN, P_SAMI_D_MAX, P_SAMI_CA_BOUND,
+    P_SAMI_FREEZE, P_SAMI_HEDGE, P_SAMI_SERVO_REGRESSOR, P_SAMI_DEAD_ZONE, P_SAMI_DEAD_ZONE_R, P_SAMI_PREDICTION,
+    P_SAMI_PREDICTION_RATE, P_SAMI_PREDICTION_DELAY, P_SAMI_MEASURED_ACCELERATION, P_SAMI_DEAD_ZONE_PREDICTION,
+    P_SAMI_FILTER_BANDWIDTH, P_SAMI_SERVO_BANDWIDTH,
+    P_RHO0, P_LAPSE, P_T0, P_EXPONENT, P_H_TROPOPAUSE, P_RHO_TROPOPAUSE, P_K_STRATOSPHERE,
     P_COUNT
 };
-enum { LAW_PI = 0, LAW_ANDI = 1, LAW_INDI = 2, LAW_ANSC = 3 };
+enum { LAW_PI = 0, LAW_ANDI = 1, LAW_INDI = 2, LAW_ANSC = 3, LAW_SAMI = 4 };
 
 /* The attribute names the kernel reads and writes (interned at import). */
 #define NAMES(X) \
@@ -63,7 +77,9 @@ enum { LAW_PI = 0, LAW_ANDI = 1, LAW_INDI = 2, LAW_ANSC = 3 };
     X(xf) X(_u_hist) X(_coef) X(_coef_h) X(_w_prev) X(wdot0) X(u0) X(append) X(de_m) X(da_m) X(dr_m) \
     X(pdot) X(qdot) X(rdot) \
     X(weights) X(s) X(nu) X(nu_s) X(nu_nn) X(prediction_error) X(inversion_error) X(_difference) \
-    X(previous) X(_prev) X(delta)
+    X(previous) X(_prev) X(delta) \
+    X(y) X(_unlimited) X(y_known) X(_w_r_prev) X(eps) X(adaptation) X(servo) X(measurement) X(C) X(D) X(E) \
+    X(frozen) X(position) X(_g) X(_gf) X(_filtered) X(_a_prev) X(_b_prev) X(_primed)
 #define AS_ENUM(name) N_##name,
 #define AS_TEXT(name) #name,
 enum { NAMES(AS_ENUM) N_COUNT };
@@ -957,7 +973,467 @@ static int ansc_surfaces(const double *P, PyObject *dict, PyObject *s, const Fra
     return ansc_weights(dict, weights, 1);
 }
 
-/* The unlimited surfaces u of the law's _surfaces (PI, ANDI, INDI or ANSC). */
+/* --- SAMILaw (sami.py, sami_prediction.py): the adaptation and the inversion. Sums over the
+ * surfaces run in SUM_ORDER (P_SAMI_ORDER) from 0.0, as Python 3.11's sum() of floats. */
+
+/* Three floats of an object's attribute (a list or tuple of 3) into out. */
+static int attribute_triple(PyObject *dict, int name, double *out)
+{
+    PyObject *value = dict_item(dict, name);
+    return value == NULL ? -1 : read_doubles(value, out, 3, NAME_TEXT[name]);
+}
+
+/* A 3x3 list of lists (SAMI's C_a, the measurement's _b_prev) into out. */
+static int read_matrix(PyObject *rows, double out[3][3], const char *what)
+{
+    if (!PyList_Check(rows) || PyList_GET_SIZE(rows) != 3) {
+        PyErr_Format(PyExc_TypeError, "controller_kernel: %s must be a list of 3 lists", what);
+        return -1;
+    }
+    for (int i = 0; i < 3; i++)
+        if (read_doubles(PyList_GET_ITEM(rows, i), out[i], 3, what) < 0)
+            return -1;
+    return 0;
+}
+
+/* The instance dict of the law's attribute `name` (a new reference; NULL with an exception set). */
+static PyObject *member_dict(PyObject *dict, int name)
+{
+    PyObject *member = dict_item(dict, name);
+    return member == NULL ? NULL : PyObject_GenericGetDict(member, NULL);
+}
+
+/* The adapted parameters of sami.py Adaptation (C_a rows, D, E: the object's lists). */
+typedef struct {
+    PyObject *dict, *C, *D, *E;
+    double c[3][3], d[3], e[3];
+} Adaptation;
+
+static int adaptation_open(PyObject *law_dict, Adaptation *ad)
+{
+    ad->dict = member_dict(law_dict, N_adaptation);
+    if (ad->dict == NULL)
+        return -1;
+    ad->C = law_list(ad->dict, N_C, 3, NULL);
+    ad->D = ad->C ? law_list(ad->dict, N_D, 3, ad->d) : NULL;
+    ad->E = ad->D ? law_list(ad->dict, N_E, 3, ad->e) : NULL;
+    if (ad->E == NULL || read_matrix(ad->C, ad->c, "Adaptation.C") < 0) {
+        Py_DECREF(ad->dict);
+        return -1;
+    }
+    return 0;
+}
+
+/* Write C_a, D, E back into the adaptation's lists (changed: the update laws ran); close. */
+static int adaptation_close(Adaptation *ad, int changed)
+{
+    int status = 0;
+    for (int i = 0; changed && status == 0 && i < 3; i++) {
+        PyObject *row = PyList_GET_ITEM(ad->C, i);
+        for (int k = 0; status == 0 && k < 3; k++)
+            status = law_set_list_item(row, k, ad->c[i][k]);
+        if (status == 0)
+            status = (law_set_list_item(ad->D, i, ad->d[i]) < 0 || law_set_list_item(ad->E, i, ad->e[i]) < 0) ? -1 : 0;
+    }
+    Py_DECREF(ad->dict);
+    return status;
+}
+
+/* onboard_model.py solve3: x with m x = v (Cramer's rule), NaN if m is singular. */
+static void solve3(double m[3][3], const double *v, double *x)
+{
+    const double a = m[0][0], b = m[0][1], c = m[0][2], d = m[1][0], e = m[1][1], f = m[1][2];
+    const double g = m[2][0], h = m[2][1], i = m[2][2];
+    const double co0 = e * i - f * h, co1 = f * g - d * i, co2 = d * h - e * g;
+    const double det = a * co0 + b * co1 + c * co2;
+    if (det == 0.0) {
+        x[0] = x[1] = x[2] = NAN;
+        return;
+    }
+    x[0] = (v[0] * co0 + v[1] * (c * h - b * i) + v[2] * (b * f - c * e)) / det;
+    x[1] = (v[0] * co1 + v[1] * (a * i - c * g) + v[2] * (c * d - a * f)) / det;
+    x[2] = (v[0] * co2 + v[1] * (b * g - a * h) + v[2] * (a * e - b * d)) / det;
+}
+
+static int all_finite(const double *v)
+{
+    return fabs(v[0]) < INFINITY && fabs(v[1]) < INFINITY && fabs(v[2]) < INFINITY;
+}
+
+/* SAMILaw._known_forcing: y_known (the law's list) stepped over h, _w_r_prev the commands now. */
+static int sami_known_forcing(const double *P, PyObject *dict, const Frame *f, double b[3][3], const double *D,
+                              const double *u, const double *unlimited, double h, double *y_known)
+{
+    const double *o = P + P_SAMI_ORDER, *kh = P + P_SAMI_KH;
+    double du[3] = {0.0, 0.0, 0.0}, prev[3];
+    const double w_r[3] = {f->p_c, f->q_c, f->r_c};
+    if (P[P_SAMI_HEDGE] != 0.0)
+        for (int j = 0; j < 3; j++)
+            du[j] = D[j] * (u[j] - unlimited[j]);
+    PyObject *stored = dict_item(dict, N__w_r_prev), *list = law_list(dict, N_y_known, 3, y_known);
+    if (stored == NULL || list == NULL)
+        return -1;
+    if (stored == Py_None)
+        prev[0] = w_r[0], prev[1] = w_r[1], prev[2] = w_r[2];
+    else if (read_doubles(stored, prev, 3, "_w_r_prev") < 0)
+        return -1;
+    const double feedforward_missing = P[P_FEEDFORWARD] != 0.0 ? 0.0 : 1.0;
+    const double missing[3] = {feedforward_missing, feedforward_missing, 1.0};
+    const int j0 = (int)o[0], j1 = (int)o[1], j2 = (int)o[2];
+    for (int i = 0; i < 3; i++) {
+        const double fe = exp(-kh[i] * h);
+        const double drive = (0.0 + b[i][j0] * du[j0] + b[i][j1] * du[j1] + b[i][j2] * du[j2])
+                             - missing[i] * (w_r[i] - prev[i]) / h;
+        y_known[i] = fe * y_known[i] + (1.0 - fe) / kh[i] * drive;
+        if (law_set_list_item(list, i, y_known[i]) < 0)
+            return -1;
+    }
+    return law_set_object(dict, N__w_r_prev, new_floats(w_r, 3, 1));
+}
+
+/* ServoLag.step of the law's servo (step 0: not stepped): flown the positions the airframe
+ * flew over the step that ended now (previous, or the one before the step with
+ * prediction_delay 0), position the newest. */
+static int sami_servo(const double *P, PyObject *law_dict, const double *u, double h, int step, double *flown,
+                      double *position)
+{
+    PyObject *dict = member_dict(law_dict, N_servo);
+    if (dict == NULL)
+        return -1;
+    double previous[3], x[3], h_cached, g;
+    PyObject *x_list = dict_item(dict, N_position);
+    int status = (x_list == NULL || attribute_triple(dict, N_previous, previous) < 0
+                  || read_doubles(x_list, x, 3, "position") < 0) ? -1 : 0;
+    for (int j = 0; status == 0 && j < 3; j++)
+        flown[j] = (step && P[P_SAMI_PREDICTION_DELAY] == 0.0) ? x[j] : previous[j], position[j] = x[j];
+    if (status == 0 && step) {
+        status = (law_get(dict, N__h, &h_cached) < 0 || law_get(dict, N__g, &g) < 0) ? -1 : 0;
+        if (status == 0 && h != h_cached) {
+            g = 1.0 - exp(-P[P_SAMI_SERVO_BANDWIDTH] * h);
+            status = (law_set(dict, N__h, h) < 0 || law_set(dict, N__g, g) < 0) ? -1 : 0;
+        }
+        for (int j = 0; j < 3; j++)
+            position[j] = x[j] + g * (u[j] - x[j]);
+        Py_XINCREF(x_list);
+        if (status == 0 && (law_set_object(dict, N_previous, x_list) < 0
+                            || law_set_object(dict, N_position, new_floats(position, 3, 0)) < 0))
+            status = -1;
+    }
+    Py_DECREF(dict);
+    return status;
+}
+
+/* AccelerationMeasurement.step's rate difference and mid-step model terms (measured_acceleration false). */
+static int sami_rate_difference(PyObject *dict, const double *w, const double *a, double b[3][3], double h,
+                                double *wdot, double *a_m, double b_m[3][3])
+{
+    PyObject *ddict = member_dict(dict, N__difference);
+    if (ddict == NULL)
+        return -1;
+    double before[3] = {w[0], w[1], w[2]}, a_prev[3], b_prev[3][3];
+    PyObject *previous = dict_item(ddict, N_previous);
+    int status = previous == NULL ? -1 : 0;
+    if (status == 0 && previous != Py_None && read_doubles(previous, before, 3, "previous") < 0)
+        status = -1;
+    if (status == 0 && law_set_object(ddict, N_previous, new_floats(w, 3, 0)) < 0)
+        status = -1;
+    Py_DECREF(ddict);
+    const int primed = status < 0 ? -1 : law_truth(dict, N__primed);
+    PyObject *b_stored = primed > 0 ? dict_item(dict, N__b_prev) : NULL;
+    if (primed < 0 || (primed && (b_stored == NULL || attribute_triple(dict, N__a_prev, a_prev) < 0
+                                  || read_matrix(b_stored, b_prev, "_b_prev") < 0)))
+        return -1;
+    for (int i = 0; i < 3; i++) {
+        wdot[i] = (w[i] - before[i]) / h;
+        for (int j = 0; j < 3; j++) {
+            const double bp = primed ? b_prev[i][j] : b[i][j];
+            b_m[i][j] = 0.5 * (b[i][j] + bp);
+        }
+        a_m[i] = 0.5 * (a[i] + (primed ? a_prev[i] : a[i]));
+    }
+    PyObject *b_list, *a_list = model_lists(a, b, &b_list);
+    if (a_list == NULL)
+        return -1;
+    Py_INCREF(Py_True);
+    return (law_set_object(dict, N__a_prev, a_list) < 0 || law_set_object(dict, N__b_prev, b_list) < 0
+            || law_set_object(dict, N__primed, Py_True) < 0) ? -1 : 0;
+}
+
+/* AccelerationMeasurement._filter: the low-pass states (_filtered) on wdot, a_m, flown, in place. */
+static int sami_filter(PyObject *dict, double g, double *wdot, double *a_m, double *flown)
+{
+    double *signal[3] = {wdot, a_m, flown}, state[3][3];
+    PyObject *stored = dict_item(dict, N__filtered);
+    if (stored == NULL)
+        return -1;
+    const int fresh = stored == Py_None;
+    for (int n = 0; fresh && n < 3; n++)
+        for (int i = 0; i < 3; i++)
+            state[n][i] = signal[n][i];
+    if (!fresh && read_matrix(stored, state, "_filtered") < 0)
+        return -1;
+    for (int n = 0; n < 3; n++)
+        for (int i = 0; i < 3; i++) {
+            state[n][i] += g * (signal[n][i] - state[n][i]);
+            signal[n][i] = state[n][i];
+        }
+    if (fresh) {
+        PyObject *rows, *first = model_lists(state[0], state, &rows);
+        Py_XDECREF(first);
+        return law_set_object(dict, N__filtered, rows);
+    }
+    for (int n = 0; n < 3; n++)
+        for (int i = 0; i < 3; i++)
+            if (law_set_list_item(PyList_GET_ITEM(stored, n), i, state[n][i]) < 0)
+                return -1;
+    return 0;
+}
+
+/* AccelerationMeasurement.measured / step: wdot, the model terms a_m, b_m, flown (filtered in place). */
+static int sami_measurement(const double *P, PyObject *law_dict, PyObject *s, const double *in, const double *a,
+                            double b[3][3], double h, double *wdot, double *a_m, double b_m[3][3], double *flown)
+{
+    static const int ACCELERATIONS[3] = {N_pdot, N_qdot, N_rdot};
+    PyObject *dict = member_dict(law_dict, N_measurement);
+    if (dict == NULL)
+        return -1;
+    double h_cached, gf;
+    int status;
+    if (P[P_SAMI_MEASURED_ACCELERATION] != 0.0) {
+        status = inputs_get(s, ACCELERATIONS, wdot, 3);
+        for (int i = 0; i < 3; i++) {
+            a_m[i] = a[i];
+            for (int j = 0; j < 3; j++)
+                b_m[i][j] = b[i][j];
+        }
+    } else {
+        const double w[3] = {in[S_P], in[S_Q], in[S_R]};
+        status = sami_rate_difference(dict, w, a, b, h, wdot, a_m, b_m);
+    }
+    if (status == 0)
+        status = (law_get(dict, N__h, &h_cached) < 0 || law_get(dict, N__gf, &gf) < 0) ? -1 : 0;
+    if (status == 0 && h != h_cached) {
+        const double bandwidth = P[P_SAMI_FILTER_BANDWIDTH];
+        gf = bandwidth > 0.0 ? 1.0 - exp(-bandwidth * h) : 1.0;
+        status = (law_set(dict, N__h, h) < 0 || law_set(dict, N__gf, gf) < 0) ? -1 : 0;
+    }
+    if (status == 0 && gf < 1.0)
+        status = sami_filter(dict, gf, wdot, a_m, flown);
+    Py_DECREF(dict);
+    return status;
+}
+
+/* Adaptation.predict: C_a A + B (D u + E) for positions u. */
+static void sami_predict(const double *P, const Adaptation *ad, const double *a, double b[3][3], const double *u,
+                         double *predicted)
+{
+    const double *o = P + P_SAMI_ORDER;
+    double applied[3];
+    for (int j = 0; j < 3; j++)
+        applied[j] = ad->d[j] * u[j] + ad->e[j];
+    for (int i = 0; i < 3; i++) {
+        double sum = 0.0;
+        for (int k = 0; k < 3; k++) {
+            const int j = (int)o[k];
+            sum += ad->c[i][k] * a[k] + b[i][j] * applied[j];
+        }
+        predicted[i] = sum;
+    }
+}
+
+/* The weighted errors of one update: w with its regressors A, B, u. */
+typedef struct {
+    double w[3];
+    const double *a, *u;
+    double (*b)[3];
+} Term;
+
+/* Adaptation._step: the Euler step of the laws on `terms` with the projections. */
+static void sami_euler(const double *P, Adaptation *ad, const Term *terms, int n, double h)
+{
+    double grad_c[3][3] = {{0.0}}, grad_d[3] = {0.0, 0.0, 0.0}, grad_e[3] = {0.0, 0.0, 0.0};
+    for (int t = 0; t < n; t++) {
+        const double *w = terms[t].w, *a = terms[t].a, *u = terms[t].u;
+        double (*b)[3] = terms[t].b;
+        for (int j = 0; j < 3; j++) {
+            const double btw = b[0][j] * w[0] + b[1][j] * w[1] + b[2][j] * w[2];
+            grad_d[j] += btw * u[j];
+            grad_e[j] += btw;
+        }
+        for (int i = 0; i < 3; i++)
+            for (int k = 0; k < 3; k++)
+                grad_c[i][k] += w[i] * a[k];
+    }
+    const double bound = P[P_SAMI_CA_BOUND], gc = P[P_SAMI_GAMMA_CA] * h;
+    for (int i = 0; i < 3; i++)
+        for (int k = 0; k < 3; k++) {
+            const double one = i == k ? 1.0 : 0.0, c = ad->c[i][k] + gc * grad_c[i][k];
+            ad->c[i][k] = c < one - bound ? one - bound : c > one + bound ? one + bound : c;
+        }
+    for (int j = 0; j < 3; j++) {
+        const double d = ad->d[j] + h * P[P_SAMI_GAMMA_D + j] * grad_d[j];
+        ad->d[j] = d < P[P_SAMI_D_MIN] ? P[P_SAMI_D_MIN] : d > P[P_SAMI_D_MAX] ? P[P_SAMI_D_MAX] : d;
+        const double lo = P[P_SAMI_E_LIMITS + 2 * j], hi = P[P_SAMI_E_LIMITS + 2 * j + 1];
+        const double e = ad->e[j] + h * P[P_SAMI_GAMMA_E + j] * grad_e[j];
+        ad->e[j] = e < lo ? lo : e > hi ? hi : e;
+    }
+}
+
+/* The prediction term of Adaptation.update (eps radially shrunk, R eps scaled): 1 if it adds one. */
+static int sami_prediction_term(const double *P, const double *eps, double h, Term *term)
+{
+    const double *o = P + P_SAMI_ORDER, *g = P + P_SAMI_GAMMA_E, zone = P[P_SAMI_DEAD_ZONE_PREDICTION];
+    const double norm = sqrt(0.0 + eps[0] * eps[0] + eps[1] * eps[1] + eps[2] * eps[2]);
+    double ez[3] = {0.0, 0.0, 0.0}, m[3][3], r_eps[3];
+    if (!(norm <= zone)) {
+        const double scale = 1.0 - zone / norm;
+        for (int i = 0; i < 3; i++)
+            ez[i] = scale * eps[i];
+    }
+    if (!(ez[0] != 0.0 || ez[1] != 0.0 || ez[2] != 0.0))
+        return 0;
+    const double *u = term->u, inverse_h = 1.0 / h, rate = P[P_SAMI_PREDICTION_RATE];
+    double u2 = 0.0;
+    for (int n = 0; n < 3; n++)
+        u2 += u[(int)o[n]] * u[(int)o[n]];
+    const double k = (inverse_h < rate ? inverse_h : rate) / (1.0 + u2 / P[P_SAMI_U_REF2]);
+    for (int i = 0; i < 3; i++)
+        for (int kk = 0; kk < 3; kk++) {
+            double sum = 0.0;
+            for (int n = 0; n < 3; n++) {
+                const int j = (int)o[n];
+                sum += term->b[i][j] * g[j] * term->b[kk][j];
+            }
+            m[i][kk] = sum;
+        }
+    solve3(m, ez, r_eps);
+    if (!all_finite(r_eps))
+        return 0;
+    for (int i = 0; i < 3; i++)
+        term->w[i] = k * r_eps[i];
+    return 1;
+}
+
+/* Adaptation.update: the tracking term (unless frozen) and the prediction term (prediction
+ * not NULL: its a, b, u set, eps in its w); 1 if the update laws ran. */
+static int sami_update(const double *P, Adaptation *ad, int frozen, const double *y, const double *a,
+                       double b[3][3], const double *u, double h, Term *prediction)
+{
+    Term terms[2];
+    int n = 0;
+    if (!frozen) {
+        const double zone[3] = {P[P_SAMI_DEAD_ZONE], P[P_SAMI_DEAD_ZONE], P[P_SAMI_DEAD_ZONE_R]};
+        double yz[3];
+        for (int i = 0; i < 3; i++)
+            yz[i] = y[i] > zone[i] ? y[i] - zone[i] : y[i] < -zone[i] ? y[i] + zone[i] : 0.0;
+        if (yz[0] != 0.0 || yz[1] != 0.0 || yz[2] != 0.0) {
+            for (int i = 0; i < 3; i++)
+                terms[n].w[i] = P[P_SAMI_WEIGHT + i] * yz[i];
+            terms[n].a = a, terms[n].b = b, terms[n].u = u;
+            n++;
+        }
+    }
+    if (prediction != NULL) {
+        terms[n] = *prediction;
+        if (sami_prediction_term(P, prediction->w, h, &terms[n]))
+            n++;
+    }
+    if (n > 0)
+        sami_euler(P, ad, terms, n, h);
+    return n > 0;
+}
+
+/* SAMILaw._saturated: last step's unlimited command beyond a position limit. */
+static int sami_saturated(const double *P, const double *unlimited)
+{
+    for (int j = 0; j < 3; j++)
+        if (unlimited[j] < P[P_DE_LO + 2 * j] || unlimited[j] > P[P_DE_HI + 2 * j])
+            return 1;
+    return 0;
+}
+
+/* SAMILaw._adapt: the known forcing removed from y, the servo, the prediction error, the
+ * update laws; 1 if C_a, D, E changed, -1 on error. */
+static int sami_adapt(const double *P, PyObject *dict, PyObject *s, const Frame *f, const double *in,
+                      const double *a, double b[3][3], double *y, double h, Adaptation *ad)
+{
+    static const int COMMANDS[3] = {N_de, N_da, N_dr};
+    double u[3], unlimited[3], y_known[3], flown[3], position[3], a_m[3], b_m[3][3], predicted[3];
+    for (int j = 0; j < 3; j++)
+        if (law_get(dict, COMMANDS[j], &u[j]) < 0)
+            return -1;
+    if (attribute_triple(dict, N__unlimited, unlimited) < 0
+        || sami_known_forcing(P, dict, f, b, ad->d, u, unlimited, h, y_known) < 0)
+        return -1;
+    for (int i = 0; i < 3; i++)
+        y[i] = y[i] - y_known[i];
+    const int frozen = P[P_SAMI_FREEZE] != 0.0 && sami_saturated(P, unlimited);
+    PyObject *flag = frozen ? Py_True : Py_False;
+    Py_INCREF(flag);
+    const int prediction = P[P_SAMI_PREDICTION] != 0.0, regressor = P[P_SAMI_SERVO_REGRESSOR] != 0.0;
+    if (law_set_object(ad->dict, N_frozen, flag) < 0
+        || sami_servo(P, dict, u, h, prediction || regressor, flown, position) < 0)
+        return -1;
+    Term term;
+    if (prediction) {
+        if (sami_measurement(P, dict, s, in, a, b, h, term.w, a_m, b_m, flown) < 0)
+            return -1;
+        sami_predict(P, ad, a_m, b_m, flown, predicted);
+        for (int i = 0; i < 3; i++)
+            term.w[i] = term.w[i] - predicted[i];
+        if (law_set_object(dict, N_eps, new_floats(term.w, 3, 0)) < 0)
+            return -1;
+        term.a = a_m, term.b = b_m, term.u = flown;
+    }
+    return sami_update(P, ad, frozen, y, a, b, regressor ? position : u, h, prediction ? &term : NULL);
+}
+
+/* Adaptation.command: u = D^-1 (B^-1 (psi - C_a A) - E), B's columns in SUM_ORDER; 1 if finite. */
+static int sami_command(const double *P, const Adaptation *ad, const double *psi, const double *a, double b[3][3],
+                        double *u)
+{
+    const double *o = P + P_SAMI_ORDER;
+    double rhs[3], m[3][3], z[3];
+    for (int i = 0; i < 3; i++) {
+        rhs[i] = psi[i] - (0.0 + ad->c[i][0] * a[0] + ad->c[i][1] * a[1] + ad->c[i][2] * a[2]);
+        for (int n = 0; n < 3; n++)
+            m[i][n] = b[i][(int)o[n]];
+    }
+    solve3(m, rhs, z);
+    for (int n = 0; n < 3; n++) {
+        const int j = (int)o[n];
+        u[j] = (z[n] - ad->e[j]) / ad->d[j];
+    }
+    return all_finite(u);
+}
+
+/* SAMILaw._surfaces: y, the adaptation, psi, the inversion with the adapted parameters. */
+static int sami_surfaces(const double *P, PyObject *dict, PyObject *s, const Frame *f, const double *in,
+                         const double *e, double h, double *u)
+{
+    static const int AIR[2] = {N_alpha, N_h};
+    const double *lam = P + P_SAMI_LAM;
+    double air[2], a[3], b[3][3], y[3], psi[3];
+    if (inputs_get(s, AIR, air, 2) < 0)
+        return -1;
+    accel_terms(P, in[S_V], air[0], in[S_BETA], in[S_P], in[S_Q], in[S_R], air[1], a, b);
+    y[0] = -(e[0] + lam[0] * f->i_p);
+    y[1] = -(e[1] + lam[1] * f->i_q);
+    y[2] = -(e[2] + lam[2] * f->i_r);
+    Adaptation ad;
+    if (law_set_object(dict, N_y, new_floats(y, 3, 0)) < 0 || adaptation_open(dict, &ad) < 0)
+        return -1;
+    const int changed = P[P_SAMI_ADAPT] != 0.0 ? sami_adapt(P, dict, s, f, in, a, b, y, h, &ad) : 0;
+    if (adaptation_close(&ad, changed > 0) < 0 || changed < 0)
+        return -1;
+    virtual_control(P, f, e, psi);
+    if (!sami_command(P, &ad, psi, a, b, u))
+        return law_triple(dict, N__cmd, u);
+    return (law_set_object(dict, N__unlimited, new_floats(u, 3, 0)) < 0
+            || law_set_object(dict, N__cmd, new_floats(u, 3, 1)) < 0) ? -1 : 0;
+}
+
+/* The unlimited surfaces u of the law's _surfaces (PI, ANDI, INDI, ANSC or SAMI). */
 static int law_surfaces(const double *P, PyObject *law, PyObject *dict, PyObject *s, Frame *f, const double *in,
                         const double *e, double t, double h, double *u)
 {
@@ -965,6 +1441,8 @@ static int law_surfaces(const double *P, PyObject *law, PyObject *dict, PyObject
         return indi_surfaces(P, dict, s, f, e, h, u);
     if (P[P_LAW] == LAW_ANSC)
         return ansc_surfaces(P, dict, s, f, in, e, h, u);
+    if (P[P_LAW] == LAW_SAMI)
+        return sami_surfaces(P, dict, s, f, in, e, h, u);
     const int engaged = P[P_LAW] == LAW_ANDI ? andi_engagement(P, law, dict, f, t) : 0;
     if (engaged < 0)
         return -1;
@@ -1025,7 +1503,7 @@ static PyMethodDef methods[] = {
 };
 
 static struct PyModuleDef module = {
-    PyModuleDef_HEAD_INIT, "controller_kernel", "The rate laws' step in C (PI, ANDI, INDI and ANSC; see common.py).",
+    PyModuleDef_HEAD_INIT, "controller_kernel", "The rate laws' step in C (PI, ANDI, INDI, ANSC and SAMI; see common.py).",
     -1, methods, NULL, NULL, NULL, NULL,
 };
 
