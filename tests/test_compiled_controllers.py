@@ -133,14 +133,19 @@ def test_controller_kernel_is_the_python_law_bit_for_bit(controller_kernel, name
         assert all(e != 0.0 for e in python.eps) == (cfg.adapt and cfg.prediction)
 
 
-@pytest.mark.parametrize("name", [name for name in LAWS if name.startswith("INDI")])
-def test_the_compiled_indi_law_follows_a_change_of_step_size(controller_kernel, name, monkeypatch):
+@pytest.mark.parametrize("name", [name for name in LAWS if name.startswith(("INDI", "SAMI"))])
+def test_the_compiled_indi_and_sami_laws_follow_a_change_of_step_size(controller_kernel, name, monkeypatch):
     monkeypatch.setattr(compiled, "KERNEL", controller_kernel)
     monkeypatch.setenv(kernels.ENVIRONMENT_VARIABLE, "auto")      # this test chooses the path itself
     python, fast = LAWS[name](), compiled.compiled_law(LAWS[name]())
-    for seed, h in enumerate((0.01, 0.02, 0.001, 0.05, 0.01)):      # filter coefficients recomputed each time
+    for seed, h in enumerate((0.01, 0.02, 0.001, 0.05, 0.01)):      # filter and servo gains recomputed each time
         _fly(python, fast, 60, seed=seed, h=h)
-        assert fast._coef_h == h and fast._coef == python._coef
+        if isinstance(python, INDILaw):
+            assert fast._coef_h == h and fast._coef == python._coef
+        elif python.adapt_config.adapt:
+            cfg = python.adapt_config
+            assert fast.servo._h == (h if cfg.prediction or cfg.servo_regressor else -1.0)
+            assert fast.measurement._h == (h if cfg.prediction else -1.0)
 
 
 @pytest.mark.parametrize("name", ["ANDI, engaged at 1 s", "INDI", "ANSC", "SAMI",

@@ -253,8 +253,8 @@ def _sami_parameters(law: RateLaw) -> list[float]:
         return [0.0] * (6 * 3 + 6 + 16 + 2)
     ad, c = law.adaptation, law.adapt_config
     limits = [value for pair in ad.e_limits for value in pair]
-    values = [getattr(c, name) for name in _CONFIG_FIELDS[AdaptationConfig] if name not in _SAMI_TRIM_ONLY]
-    values[1] = c.u_ref ** 2                                    # the update law's u_ref ** 2
+    values = [c.u_ref ** 2 if name == "u_ref" else getattr(c, name)         # the update law's u_ref ** 2
+              for name in _CONFIG_FIELDS[AdaptationConfig] if name not in _SAMI_TRIM_ONLY]
     return [*law.lam, *law.kh, *ad.P, *ad.gamma_e, *ad.gamma_d, *limits, *SUM_ORDER, *values,
             law.measurement.filter_bandwidth, law.servo.bandwidth]
 
