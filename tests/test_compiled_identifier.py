@@ -298,7 +298,9 @@ def test_models_the_kernel_does_not_implement_run_in_python(identifier_kernel, m
     assert not compiled.runs_compiled(compiled.identifier_model(model, log=said.append))
     monkeypatch.setattr(compiled, "VERIFIED_SOURCE", "0" * 64)
     assert not compiled.runs_compiled(compiled.identifier_model(IdentifierModel(), log=said.append))
-    monkeypatch.setattr(compiled, "KERNEL", "ftfc_fmus.identifier.identifier_kernel: compiled kernel not available")
+    missing = "ftfc_fmus.identifier.identifier_kernel: compiled kernel not available"
+    monkeypatch.setattr(compiled, "KERNEL", missing)
+    monkeypatch.setattr(compiled, "import_kernel", lambda package, name: missing)   # nor in the cache
     assert type(compiled.identifier_model(IdentifierModel(), log=said.append)) is IdentifierModel
     assert said == ["identifier: the Python model runs: the compiled kernel does not implement this model "
                     "(RegressorGate attributes hysteresis)",
