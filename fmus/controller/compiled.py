@@ -27,10 +27,11 @@ from dataclasses import fields
 
 from ..common import atmosphere
 from ..common.kernels import import_kernel, isa_parameters, select_kernel, shape_reason, source_fingerprint, unsupported
-from . import andi, ansc, common, indi, inversion_error, onboard_model, pi, rotational
+from . import andi, ansc, common, h2_compiled, indi, inversion_error, onboard_model, pi, rotational
 from .andi import GUARDED, MOMENT_ESTIMATES, ANDILaw, EffectivenessGuard, GuardConfig
 from .ansc import AXIS_SURFACES, ANSCGains, ANSCLaw, NetworkConfig
 from .common import CommonConfig, RateLaw
+from .h2 import H2Law
 from .indi import INDIConfig, INDILaw
 from .inversion_error import InversionError
 from .onboard_model import DA, DE, DR, OnboardModel, RateDifference
@@ -117,8 +118,10 @@ def _ansc_reason(law: ANSCLaw) -> str | None:
 
 
 def unsupported_reason(law: RateLaw) -> str | None:
-    """Why the kernel cannot step ``law`` (None: it can)."""
+    """Why the kernel cannot step ``law`` (None: it can; the H2 law: ``h2_compiled``'s)."""
     kind = type(law)
+    if kind is H2Law:
+        return h2_compiled.unsupported_reason(law)
     if kind not in LAWS:
         return f"law type {kind.__name__}"
     reason = shape_reason(law, kind, _ATTRIBUTES[kind], "law")
@@ -210,9 +213,12 @@ def kernel_parameters(law: RateLaw) -> bytes:
 
 def compiled_law(law: RateLaw, enabled: bool = True) -> RateLaw:
     """``law``, stepping in the compiled kernel when it is enabled, available and implements
-    ``law`` (its ``step`` then is the kernel's), else unchanged (``common.kernels``). A law
-    type the kernel has no step for (not in ``LAWS``: SAMI, H2, RFCS) is unchanged in every mode,
-    ``FTFC_KERNELS=compiled`` included: it has no compiled path to require."""
+    ``law`` (its ``step`` then is the kernel's), else unchanged (``common.kernels``). The H2
+    law has a kernel of its own (``h2_compiled``). A law type no kernel has a step for (not
+    in ``LAWS`` nor H2: SAMI, RFCS) is unchanged in every mode, ``FTFC_KERNELS=compiled``
+    included: it has no compiled path to require."""
+    if type(law) is H2Law:
+        return h2_compiled.compiled_law(law, enabled)
     if type(law) not in LAWS:
         return law
     kernel = select_kernel(KERNEL, enabled)

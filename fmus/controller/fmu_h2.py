@@ -12,8 +12,10 @@ import math
 
 from ..common.contract import H2_AIRFRAME_INPUTS, H2_RUNWAY_INPUTS, SURFACE_COMMANDS, SURFACE_MEASURED, THRUST_COMMAND
 from ..common.fmi import ComponentSlave, ParameterError
+from ..common.kernels import PARAMETER, PARAMETER_TEXT
 from ..common.parameters import config_from, parameters_of
 from ..common.surfaces import SPLIT_SURFACES, SURFACE_WORDS
+from .compiled import compiled_law
 from .h2 import MODES, H2Config, H2Law
 
 INPUTS = (("p", "q", "r", "V", "alpha", "beta", "phi", "theta") + H2_AIRFRAME_INPUTS + SURFACE_MEASURED
@@ -32,6 +34,7 @@ class ControllerH2(ComponentSlave):
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
         self.declare_parameters(parameters_of(H2Config))
+        self.boolean(PARAMETER, True, "parameter", PARAMETER_TEXT)
         self._law = H2Law()
         g = self._law.gains
         start = {"u": g.state[0], "v": g.state[1], "w": g.state[2], "theta": g.state[7], "V": g.airspeed,
@@ -50,6 +53,7 @@ class ControllerH2(ComponentSlave):
             self._law = H2Law(config_from(H2Config, self.__dict__))
         except ValueError as exc:
             raise ParameterError(str(exc)) from None
+        self._law = compiled_law(self._law, self.compiled)
 
     def _hold_trim(self) -> None:
         """Until the first step: the surfaces where they are, the airframe's trim thrust (an
