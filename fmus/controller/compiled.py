@@ -16,6 +16,10 @@ Python sums floats with the builtin ``sum``, which 3.12 made a compensated sum, 
 kernel restates 3.11's left-to-right one. A law of another type, with an attribute the kernel
 does not list, ANDI's ``engage_on_convergence``, or changed Python source
 (``VERIFIED_SOURCE``) runs in Python.
+
+The H2 landing law is no ``RateLaw``: it has a kernel of its own, ``h2_kernel.c`` with
+``h2_compiled`` (to a stated bound), to which ``compiled_law`` and ``unsupported_reason`` hand
+an ``H2Law``.
 """
 
 from __future__ import annotations

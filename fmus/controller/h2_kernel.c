@@ -160,10 +160,10 @@ static int state_open(PyObject *dict, State *st)
 }
 
 /* Write the float state back (x and fade were written in place); release the arrays. */
-static int state_close(PyObject *dict, const State *st, int status, int started_go_around, double t, double h_runway)
+static int state_close(PyObject *dict, State *st, int status, int started_go_around, double t, double h_runway)
 {
-    PyBuffer_Release((Py_buffer *)&st->x_view);
-    PyBuffer_Release((Py_buffer *)&st->fade_view);
+    PyBuffer_Release(&st->x_view);
+    PyBuffer_Release(&st->fade_view);
     if (status < 0)
         return -1;
     if (started_go_around && law_set_object(dict, N_go_around_start, Py_BuildValue("(dd)", t, h_runway)) < 0)
@@ -371,8 +371,7 @@ static PyObject *started_step(const double *P, PyObject *dict, PyObject *s, doub
         Py_XDECREF(surfaces);
         return NULL;
     }
-    PyObject *result = Py_BuildValue("(Nd)", surfaces, st.thrust);
-    return result;
+    return Py_BuildValue("(Nd)", surfaces, st.thrust);
 }
 
 static PyObject *py_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
