@@ -21,6 +21,10 @@ kernel restates 3.11's left-to-right one (from 0.0, in SAMI's ``SUM_ORDER``). A 
 type, with an attribute the kernel does not list (SAMI's adaptation, servo and measurement
 included), ANDI's ``engage_on_convergence``, or changed Python source (``VERIFIED_SOURCE``)
 runs in Python.
+
+The H2 landing law is no ``RateLaw``: it has a kernel of its own, ``h2_kernel.c`` with
+``h2_compiled`` (to a stated bound), to which ``compiled_law`` and ``unsupported_reason`` hand
+an ``H2Law``.
 """
 
 from __future__ import annotations
@@ -32,10 +36,23 @@ from dataclasses import fields
 
 from ..common import atmosphere
 from ..common.kernels import import_kernel, isa_parameters, select_kernel, shape_reason, source_fingerprint, unsupported
-from . import andi, ansc, common, indi, inversion_error, onboard_model, pi, rotational, sami, sami_prediction
+from . import (
+    andi,
+    ansc,
+    common,
+    h2_compiled,
+    indi,
+    inversion_error,
+    onboard_model,
+    pi,
+    rotational,
+    sami,
+    sami_prediction,
+)
 from .andi import GUARDED, MOMENT_ESTIMATES, ANDILaw, EffectivenessGuard, GuardConfig
 from .ansc import AXIS_SURFACES, ANSCGains, ANSCLaw, NetworkConfig
 from .common import CommonConfig, RateLaw
+from .h2 import H2Law
 from .indi import INDIConfig, INDILaw
 from .inversion_error import InversionError
 from .onboard_model import DA, DE, DR, OnboardModel, RateDifference, ServoLag
@@ -160,8 +177,10 @@ def _sami_reason(law: SAMILaw) -> str | None:
 
 
 def unsupported_reason(law: RateLaw) -> str | None:
-    """Why the kernel cannot step ``law`` (None: it can)."""
+    """Why the kernel cannot step ``law`` (None: it can; the H2 law: ``h2_compiled``'s)."""
     kind = type(law)
+    if kind is H2Law:
+        return h2_compiled.unsupported_reason(law)
     if kind not in LAWS:
         return f"law type {kind.__name__}"
     reason = shape_reason(law, kind, _ATTRIBUTES[kind], "law")
@@ -281,9 +300,12 @@ def kernel_parameters(law: RateLaw) -> bytes:
 
 def compiled_law(law: RateLaw, enabled: bool = True) -> RateLaw:
     """``law``, stepping in the compiled kernel when it is enabled, available and implements
-    ``law`` (its ``step`` then is the kernel's), else unchanged (``common.kernels``). A law
-    type the kernel has no step for (not in ``LAWS``: H2, RFCS) is unchanged in every mode,
-    ``FTFC_KERNELS=compiled`` included: it has no compiled path to require."""
+    ``law`` (its ``step`` then is the kernel's), else unchanged (``common.kernels``). The H2
+    law has a kernel of its own (``h2_compiled``). A law type no kernel has a step for (not
+    in ``LAWS`` nor H2: RFCS) is unchanged in every mode, ``FTFC_KERNELS=compiled`` included:
+    it has no compiled path to require."""
+    if type(law) is H2Law:
+        return h2_compiled.compiled_law(law, enabled)
     if type(law) not in LAWS:
         return law
     kernel = select_kernel(KERNEL, enabled)
