@@ -282,8 +282,14 @@ def kernel_parameters(law: RateLaw) -> bytes:
 def compiled_law(law: RateLaw, enabled: bool = True) -> RateLaw:
     """``law``, stepping in the compiled kernel when it is enabled, available and implements
     ``law`` (its ``step`` then is the kernel's), else unchanged (``common.kernels``). A law
-    type the kernel has no step for (not in ``LAWS``: H2, RFCS) is unchanged in every mode,
-    ``FTFC_KERNELS=compiled`` included: it has no compiled path to require."""
+    type the kernel has no step for (not in ``LAWS``: H2) is unchanged in every mode,
+    ``FTFC_KERNELS=compiled`` included: it has no compiled path to require. The restructurable
+    law has a kernel of its own (``rfcs_compiled``)."""
+    rfcs = sys.modules.get(f"{__package__}.rfcs")     # loaded where an RFCSLaw exists; not imported here
+    if rfcs is not None and type(law) is rfcs.RFCSLaw:  # (rfcs pulls scipy in, which the other FMUs need not load)
+        from .rfcs_compiled import compiled_rfcs_law
+
+        return compiled_rfcs_law(law, enabled)
     if type(law) not in LAWS:
         return law
     kernel = select_kernel(KERNEL, enabled)
