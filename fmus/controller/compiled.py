@@ -301,11 +301,17 @@ def kernel_parameters(law: RateLaw) -> bytes:
 def compiled_law(law: RateLaw, enabled: bool = True) -> RateLaw:
     """``law``, stepping in the compiled kernel when it is enabled, available and implements
     ``law`` (its ``step`` then is the kernel's), else unchanged (``common.kernels``). The H2
-    law has a kernel of its own (``h2_compiled``). A law type no kernel has a step for (not
-    in ``LAWS`` nor H2: RFCS) is unchanged in every mode, ``FTFC_KERNELS=compiled`` included:
-    it has no compiled path to require."""
+    law and the restructurable law have kernels of their own (``h2_compiled``,
+    ``rfcs_compiled``). A law type no kernel has a step for (not in ``LAWS``, nor H2 or RFCS)
+    is unchanged in every mode, ``FTFC_KERNELS=compiled`` included: it has no compiled path
+    to require."""
     if type(law) is H2Law:
         return h2_compiled.compiled_law(law, enabled)
+    rfcs = sys.modules.get(f"{__package__}.rfcs")     # loaded where an RFCSLaw exists; not imported here
+    if rfcs is not None and type(law) is rfcs.RFCSLaw:  # (rfcs pulls scipy in, which the other FMUs need not load)
+        from .rfcs_compiled import compiled_rfcs_law
+
+        return compiled_rfcs_law(law, enabled)
     if type(law) not in LAWS:
         return law
     kernel = select_kernel(KERNEL, enabled)
