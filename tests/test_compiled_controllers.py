@@ -172,7 +172,8 @@ def test_the_verified_python_source_is_todays():
 
 
 def test_laws_the_kernel_does_not_implement_run_in_python(controller_kernel, monkeypatch):
-    assert "law type H2Law" == compiled.unsupported_reason(H2Law())
+    assert compiled.unsupported_reason(H2Law()) is None                  # h2_compiled's kernel
+    assert compiled.unsupported_reason(type("MyLaw", (PILaw,), {})()) == "law type MyLaw"
     assert compiled.unsupported_reason(SAMILaw()) is None
     law = SAMILaw()
     law.servo.notch = 1.0
@@ -210,8 +211,8 @@ def test_laws_the_kernel_does_not_implement_run_in_python(controller_kernel, mon
     monkeypatch.setenv(kernels.ENVIRONMENT_VARIABLE, "compiled")
     with pytest.raises(kernels.KernelUnavailable, match="controller PI: the compiled kernel does not implement"):
         compiled.compiled_law(PILaw())
-    h2 = H2Law()
-    assert compiled.compiled_law(h2) is h2 and not compiled.runs_compiled(h2)     # no kernel: no error
+    mine = type("MyLaw", (PILaw,), {})()
+    assert compiled.compiled_law(mine) is mine and not compiled.runs_compiled(mine)   # no kernel: no error
     with pytest.raises(kernels.KernelUnavailable, match="controller INDI: the compiled kernel does not implement"):
         compiled.compiled_law(INDILaw())
 
