@@ -370,10 +370,12 @@ def test_oracle_andi_misses_one_deg_per_s():
 # ---------------------------------------------------------------- FMUs
 @pytest.fixture(scope="module")
 def fmus(tmp_path_factory) -> dict[str, Path]:
-    from ftfc.build import FMUS, build_fmu
+    from ftfc.build import FMUS, KernelModules, build_fmu
 
     out = tmp_path_factory.mktemp("controller_fmus")
-    return {spec.identifier: build_fmu(spec, out) for spec in FMUS if spec.identifier.startswith("Controller")}
+    modules = KernelModules()        # the controller kernels compiled once for the seven FMUs, as ftfc build does
+    return {spec.identifier: build_fmu(spec, out, modules=modules) for spec in FMUS
+            if spec.identifier.startswith("Controller")}
 
 
 FMU_NAMES = ("ControllerPI", "ControllerANDI", "ControllerINDI")
