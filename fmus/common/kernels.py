@@ -16,13 +16,14 @@ Otherwise the pure-Python model runs: the reference flights, bit for bit.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import importlib
 import importlib.util
 import os
 import sysconfig
 import tempfile
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from types import ModuleType
 
@@ -147,6 +148,23 @@ def select_kernel(kernel: ModuleType | str, enabled: bool = True) -> ModuleType 
             raise KernelUnavailable(kernel)
         return None
     return kernel
+
+
+def bind_step(law, kernel: ModuleType | str, enabled: bool, reason: Callable[[object], str | None],
+              parameters: Callable[[object], bytes], what: str):
+    """``law`` with its ``step`` bound to ``kernel.step(parameters(law), law, ...)`` when the
+    kernel is selected (``select_kernel``) and implements it (``reason(law)`` None), else
+    unchanged; in mode compiled a law the kernel does not implement is an error (``what``
+    names it). The laws' kernels share this (``controller.compiled``, ``h2_compiled``,
+    ``rfcs_compiled``)."""
+    selected = select_kernel(kernel, enabled)
+    if selected is None:
+        return law
+    why = reason(law)
+    unsupported(why, what)
+    if why is None:
+        law.step = functools.partial(selected.step, parameters(law), law)
+    return law
 
 
 def shape_reason(obj: object, kind: type, attributes: frozenset[str], what: str = "model") -> str | None:

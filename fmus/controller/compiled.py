@@ -29,13 +29,18 @@ an ``H2Law``.
 
 from __future__ import annotations
 
-import functools
 import struct
 import sys
 from dataclasses import fields
 
 from ..common import atmosphere
-from ..common.kernels import import_kernel, isa_parameters, select_kernel, shape_reason, source_fingerprint, unsupported
+from ..common.kernels import (
+    bind_step,
+    import_kernel,
+    isa_parameters,
+    shape_reason,
+    source_fingerprint,
+)
 from . import (
     andi,
     ansc,
@@ -314,14 +319,7 @@ def compiled_law(law: RateLaw, enabled: bool = True) -> RateLaw:
         return compiled_rfcs_law(law, enabled)
     if type(law) not in LAWS:
         return law
-    kernel = select_kernel(KERNEL, enabled)
-    if kernel is None:
-        return law
-    reason = unsupported_reason(law)
-    unsupported(reason, f"controller {law.name}")
-    if reason is None:
-        law.step = functools.partial(kernel.step, kernel_parameters(law), law)
-    return law
+    return bind_step(law, KERNEL, enabled, unsupported_reason, kernel_parameters, f"controller {law.name}")
 
 
 def runs_compiled(law: RateLaw) -> bool:

@@ -19,7 +19,6 @@ attribute the kernel does not list, other gains' shapes, or changed Python sourc
 
 from __future__ import annotations
 
-import functools
 import math
 import struct
 from dataclasses import fields
@@ -27,7 +26,7 @@ from dataclasses import fields
 import numpy as np
 
 from ..common import atmosphere
-from ..common.kernels import import_kernel, select_kernel, shape_reason, source_fingerprint, unsupported
+from ..common.kernels import bind_step, import_kernel, shape_reason, source_fingerprint
 from ..common.surfaces import SPLIT_SURFACES
 from . import h2
 from .h2 import MODES, H2Config, H2Gains, H2Law
@@ -113,14 +112,7 @@ def kernel_parameters(law: H2Law) -> bytes:
 def compiled_law(law: H2Law, enabled: bool = True) -> H2Law:
     """``law``, stepping in the compiled kernel when it is enabled, available and implements
     ``law`` (its ``step`` then is the kernel's), else unchanged (``common.kernels``)."""
-    kernel = select_kernel(KERNEL, enabled)
-    if kernel is None:
-        return law
-    reason = unsupported_reason(law)
-    unsupported(reason, f"controller {law.name}")
-    if reason is None:
-        law.step = functools.partial(kernel.step, kernel_parameters(law), law)
-    return law
+    return bind_step(law, KERNEL, enabled, unsupported_reason, kernel_parameters, f"controller {law.name}")
 
 
 def runs_compiled(law: H2Law) -> bool:

@@ -22,7 +22,6 @@ Python.
 
 from __future__ import annotations
 
-import functools
 import struct
 import sys
 from dataclasses import fields
@@ -30,7 +29,13 @@ from dataclasses import fields
 import numpy as np
 
 from ..common import atmosphere
-from ..common.kernels import import_kernel, isa_parameters, select_kernel, shape_reason, source_fingerprint, unsupported
+from ..common.kernels import (
+    bind_step,
+    import_kernel,
+    isa_parameters,
+    shape_reason,
+    source_fingerprint,
+)
 from ..common.surfaces import SPLIT_SURFACES
 from . import common, rfcs, rfcs_distributor, rfcs_identification, rfcs_model, rfcs_reference
 from .common import CommonConfig
@@ -136,11 +141,4 @@ def kernel_parameters(law: RFCSLaw) -> bytes:
 def compiled_rfcs_law(law: RFCSLaw, enabled: bool = True) -> RFCSLaw:
     """``law``, stepping in the compiled kernel when it is enabled, available and implements
     ``law`` (its ``step`` then is the kernel's), else unchanged (``common.kernels``)."""
-    kernel = select_kernel(KERNEL, enabled)
-    if kernel is None:
-        return law
-    reason = unsupported_reason(law)
-    unsupported(reason, f"controller {law.name}")
-    if reason is None:
-        law.step = functools.partial(kernel.step, kernel_parameters(law), law)
-    return law
+    return bind_step(law, KERNEL, enabled, unsupported_reason, kernel_parameters, f"controller {law.name}")
