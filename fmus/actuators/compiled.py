@@ -22,7 +22,12 @@ import struct
 from collections.abc import Sequence
 from copy import deepcopy
 
-from ..common.kernels import import_kernel, select_kernel, shape_reason, source_fingerprint, unsupported
+from ..common.kernels import (
+    implementing_kernel,
+    import_kernel,
+    shape_reason,
+    source_fingerprint,
+)
 from . import failures as failures_module
 from . import model as model_module
 from .failures import FailureMode
@@ -143,11 +148,5 @@ class CompiledActuatorModel:
 def actuator_model(model: ActuatorModel, enabled: bool = True) -> ActuatorModel | CompiledActuatorModel:
     """The model to step: ``model`` on the compiled kernel when it is enabled, available and
     implements ``model``, else ``model`` itself (``common.kernels``)."""
-    kernel = select_kernel(KERNEL, enabled)
-    if kernel is None:
-        return model
-    reason = unsupported_reason(model)
-    unsupported(reason, "actuators")
-    if reason is not None:
-        return model
-    return CompiledActuatorModel(model, kernel.step)
+    kernel = implementing_kernel(model, KERNEL, enabled, unsupported_reason, "actuators")
+    return model if kernel is None else CompiledActuatorModel(model, kernel.step)

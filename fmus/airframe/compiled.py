@@ -21,7 +21,13 @@ from collections.abc import Sequence
 from dataclasses import fields
 
 from ..common import atmosphere
-from ..common.kernels import import_kernel, isa_parameters, select_kernel, shape_reason, source_fingerprint, unsupported
+from ..common.kernels import (
+    implementing_kernel,
+    import_kernel,
+    isa_parameters,
+    shape_reason,
+    source_fingerprint,
+)
 from . import ground_effect
 from . import model as model_module
 from .model import CROSS_EFFECTS, STILL_AIR, SYMMETRIC, AirframeModel, Switches
@@ -125,11 +131,5 @@ class CompiledAirframeModel:
 def airframe_model(model: AirframeModel, enabled: bool = True) -> AirframeModel | CompiledAirframeModel:
     """The model to fly: ``model`` on the compiled kernel when it is enabled, available and
     implements ``model``, else ``model`` itself (``common.kernels``)."""
-    kernel = select_kernel(KERNEL, enabled)
-    if kernel is None:
-        return model
-    reason = unsupported_reason(model)
-    unsupported(reason, "airframe")
-    if reason is not None:
-        return model
-    return CompiledAirframeModel(model, kernel.step, kernel.output_values)
+    kernel = implementing_kernel(model, KERNEL, enabled, unsupported_reason, "airframe")
+    return model if kernel is None else CompiledAirframeModel(model, kernel.step, kernel.output_values)

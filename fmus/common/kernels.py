@@ -157,14 +157,23 @@ def bind_step(law, kernel: ModuleType | str, enabled: bool, reason: Callable[[ob
     unchanged; in mode compiled a law the kernel does not implement is an error (``what``
     names it). The laws' kernels share this (``controller.compiled``, ``h2_compiled``,
     ``rfcs_compiled``)."""
-    selected = select_kernel(kernel, enabled)
-    if selected is None:
-        return law
-    why = reason(law)
-    unsupported(why, what)
-    if why is None:
+    selected = implementing_kernel(law, kernel, enabled, reason, what)
+    if selected is not None:
         law.step = functools.partial(selected.step, parameters(law), law)
     return law
+
+
+def implementing_kernel(obj, kernel: ModuleType | str, enabled: bool, reason: Callable[[object], str | None],
+                        what: str) -> ModuleType | None:
+    """``kernel`` if it is selected (``select_kernel``) and implements ``obj`` (``reason(obj)``
+    None), else None; in mode compiled an ``obj`` the kernel does not implement is an error
+    (``what`` names it). The models' wrappers and :func:`bind_step` share this."""
+    selected = select_kernel(kernel, enabled)
+    if selected is None:
+        return None
+    why = reason(obj)
+    unsupported(why, what)
+    return selected if why is None else None
 
 
 def shape_reason(obj: object, kind: type, attributes: frozenset[str], what: str = "model") -> str | None:

@@ -24,7 +24,12 @@ import struct
 from copy import deepcopy
 from itertools import chain
 
-from ..common.kernels import import_kernel, select_kernel, shape_reason, source_fingerprint, unsupported
+from ..common.kernels import (
+    implementing_kernel,
+    import_kernel,
+    shape_reason,
+    source_fingerprint,
+)
 from . import model as model_module
 from . import profiles, turbulence
 from .model import Dryden, Noise, WindModel, WindSettings
@@ -150,11 +155,5 @@ class CompiledWindModel:
 def wind_model(model: WindModel, enabled: bool = True) -> WindModel | CompiledWindModel:
     """The model to step: ``model`` on the compiled kernel when it is enabled, available and
     implements ``model``, else ``model`` itself (``common.kernels``)."""
-    kernel = select_kernel(KERNEL, enabled)
-    if kernel is None:
-        return model
-    reason = unsupported_reason(model)
-    unsupported(reason, "wind")
-    if reason is not None:
-        return model
-    return CompiledWindModel(model, kernel.step)
+    kernel = implementing_kernel(model, KERNEL, enabled, unsupported_reason, "wind")
+    return model if kernel is None else CompiledWindModel(model, kernel.step)
