@@ -18,13 +18,13 @@ Python.
 
 from __future__ import annotations
 
-import struct
 from collections.abc import Sequence
 from copy import deepcopy
 
 from ..common.kernels import (
     implementing_kernel,
     import_kernel,
+    pack_parameters,
     shape_reason,
     source_fingerprint,
 )
@@ -79,7 +79,7 @@ def kernel_parameters(model: ActuatorModel) -> bytes:
     surface in turn) and the mixer switch, in the order of actuators_kernel.c's enum."""
     values = [float(getattr(cfg, name)) for cfg in model.servos for name in SERVO_FIELDS]
     values.append(1.0 if model.surface_commands else 0.0)
-    return struct.pack(f"{len(values)}d", *values)
+    return pack_parameters(values)
 
 
 def failure_record(index: int, failure: ActiveFailure) -> list[float]:

@@ -16,7 +16,6 @@ anything else (a new switch, a new coefficient, changed equations) runs in Pytho
 
 from __future__ import annotations
 
-import struct
 from collections.abc import Sequence
 from dataclasses import fields
 
@@ -25,6 +24,7 @@ from ..common.kernels import (
     implementing_kernel,
     import_kernel,
     isa_parameters,
+    pack_parameters,
     shape_reason,
     source_fingerprint,
 )
@@ -88,8 +88,7 @@ def kernel_parameters(model: AirframeModel) -> bytes:
     ground = model.ground
     ge = [0.0 if ground is None else 1.0, 0.0 if ground is None else ground.elevation,
           *ground_effect.wing_constants(ac.S, ac.b), ground_effect.MIN_HEIGHT]
-    values = [ac.S, ac.b, ac.c, *aero, *cross, *inertia, *switches, m, m * atmosphere.G0, *air, *ge]
-    return struct.pack(f"{len(values)}d", *values)
+    return pack_parameters([ac.S, ac.b, ac.c, *aero, *cross, *inertia, *switches, m, m * atmosphere.G0, *air, *ge])
 
 
 class CompiledAirframeModel:

@@ -21,9 +21,10 @@ import hashlib
 import importlib
 import importlib.util
 import os
+import struct
 import sysconfig
 import tempfile
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 from types import ModuleType
 
@@ -204,6 +205,13 @@ def source_fingerprint(*modules: ModuleType) -> str | None:
     except (OSError, TypeError):
         return None
     return h.hexdigest()
+
+
+def pack_parameters(values: Iterable[float]) -> bytes:
+    """A kernel's parameter block: ``values`` as doubles (bools and ints as their floats), the
+    bytes kernel_glue.h's ``parameter_block`` reads."""
+    block = [float(v) for v in values]
+    return struct.pack(f"{len(block)}d", *block)
 
 
 def isa_parameters() -> list[float]:

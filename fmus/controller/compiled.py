@@ -29,7 +29,6 @@ an ``H2Law``.
 
 from __future__ import annotations
 
-import struct
 import sys
 from dataclasses import fields
 
@@ -38,6 +37,7 @@ from ..common.kernels import (
     bind_step,
     import_kernel,
     isa_parameters,
+    pack_parameters,
     shape_reason,
     source_fingerprint,
 )
@@ -298,9 +298,8 @@ def kernel_parameters(law: RateLaw) -> bytes:
     pi_gains = law.pi_gains if isinstance(law, ANDILaw) else law.gains if isinstance(law, PILaw) else None
     gains = [0.0 if pi_gains is None else getattr(pi_gains, name) for name in _CONFIG_FIELDS[PIGains]]
     air = isa_parameters()
-    values = [float(v) for v in frame + gains + _rate_loop_parameters(law) + _andi_parameters(law)
-              + _indi_parameters(law) + _ansc_parameters(law) + _sami_parameters(law) + air]
-    return struct.pack(f"{len(values)}d", *values)
+    return pack_parameters(frame + gains + _rate_loop_parameters(law) + _andi_parameters(law)
+                           + _indi_parameters(law) + _ansc_parameters(law) + _sami_parameters(law) + air)
 
 
 def compiled_law(law: RateLaw, enabled: bool = True) -> RateLaw:

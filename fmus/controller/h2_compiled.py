@@ -20,13 +20,12 @@ attribute the kernel does not list, other gains' shapes, or changed Python sourc
 from __future__ import annotations
 
 import math
-import struct
 from dataclasses import fields
 
 import numpy as np
 
 from ..common import atmosphere
-from ..common.kernels import bind_step, import_kernel, shape_reason, source_fingerprint
+from ..common.kernels import bind_step, import_kernel, pack_parameters, shape_reason, source_fingerprint
 from ..common.surfaces import SPLIT_SURFACES
 from . import h2
 from .h2 import MODES, H2Config, H2Gains, H2Law
@@ -105,8 +104,7 @@ def kernel_parameters(law: H2Law) -> bytes:
               *law.lo, *law.hi, c.h_flare, c.tau_engage, c.tau_path, c.go_around, c.go_around_dV, c.go_around_climb,
               c.go_around_height, c.scaled_side_velocity, math.tau, MODES.index("glide"), MODES.index("flare"),
               h2.GO_AROUND]
-    values = [float(v) for v in values]
-    return struct.pack(f"{len(values)}d", *values)
+    return pack_parameters(values)
 
 
 def compiled_law(law: H2Law, enabled: bool = True) -> H2Law:
@@ -114,7 +112,3 @@ def compiled_law(law: H2Law, enabled: bool = True) -> H2Law:
     ``law`` (its ``step`` then is the kernel's), else unchanged (``common.kernels``)."""
     return bind_step(law, KERNEL, enabled, unsupported_reason, kernel_parameters, f"controller {law.name}")
 
-
-def runs_compiled(law: H2Law) -> bool:
-    """True if ``law`` steps in the compiled kernel (``compiled_law``)."""
-    return "step" in vars(law)

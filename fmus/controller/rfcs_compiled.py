@@ -22,7 +22,6 @@ Python.
 
 from __future__ import annotations
 
-import struct
 import sys
 from dataclasses import fields
 
@@ -33,6 +32,7 @@ from ..common.kernels import (
     bind_step,
     import_kernel,
     isa_parameters,
+    pack_parameters,
     shape_reason,
     source_fingerprint,
 )
@@ -133,9 +133,8 @@ def kernel_parameters(law: RFCSLaw) -> bytes:
              1.0 if law._measured_rates else 0.0, 1.0 if law._limit_handling else 0.0]
     model = [m.S, m.b, m.c, m.m, m.Ixx, m.Iyy, m.Izz, m.Ixz, m.i11, m.i13, m.i33, m.thrust]
     refs = [r.g_theta, r.g_phi, r.g_v, r.mass, r.S, r.b, r.CL_a, r.thrust, r.band, *r.CY, *r.filters.omega]
-    values = [float(v) for v in frame + model + refs + list(law._g1) + list(law._g2) + list(law.time_constants)
-              + _distributor_parameters(law.dist) + isa_parameters()]
-    return struct.pack(f"{len(values)}d", *values)
+    return pack_parameters(frame + model + refs + list(law._g1) + list(law._g2) + list(law.time_constants)
+                           + _distributor_parameters(law.dist) + isa_parameters())
 
 
 def compiled_rfcs_law(law: RFCSLaw, enabled: bool = True) -> RFCSLaw:

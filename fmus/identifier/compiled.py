@@ -25,7 +25,6 @@ runs in Python.
 from __future__ import annotations
 
 import functools
-import struct
 from collections.abc import Callable
 from types import ModuleType
 from typing import Any
@@ -35,6 +34,7 @@ from ..common.kernels import (
     import_kernel,
     isa_parameters,
     mode,
+    pack_parameters,
     select_kernel,
     shape_reason,
     source_fingerprint,
@@ -138,9 +138,7 @@ def kernel_parameters(m: IdentifierModel) -> bytes:
              noise.floor2, normalization.CLIP]
     ring = [len(mon.ring), *mon._windows, mon.k_gap, mon.length]
     air = isa_parameters()
-    values = [float(v) for v in _flags(m) + times + ring + list(m._reconstruction) + air]
-    values += [float(len(_EST_W_IDX)), *map(float, _EST_W_IDX)]
-    return struct.pack(f"{len(values)}d", *values)
+    return pack_parameters(_flags(m) + times + ring + list(m._reconstruction) + air + [len(_EST_W_IDX), *_EST_W_IDX])
 
 
 def _array(m: IdentifierModel, path: str | None):

@@ -27,6 +27,7 @@ from itertools import chain
 from ..common.kernels import (
     implementing_kernel,
     import_kernel,
+    pack_parameters,
     shape_reason,
     source_fingerprint,
 )
@@ -103,7 +104,7 @@ def kernel_parameters(model: WindModel) -> bytes:
               s.gust_amplitude, s.gust_length, s.gust_start, s.gust_axis, s.gust_hold,
               s.microburst, s.microburst_w0, s.microburst_h_shear, s.wind_profile, *model._mean,
               *_dryden_parameters(model.dryden), *_constants()]
-    return struct.pack(f"{len(values)}d", *(float(v) for v in values))
+    return pack_parameters(values)
 
 
 def cache_of(dryden: Dryden | None) -> bytearray:

@@ -156,8 +156,9 @@ class DaskExecutor(Executor):
             self.close()
             raise
         self.workers = len(client.scheduler_info().get("workers", {})) or 1
-        self._modules = self._scatter_modules()
-        """The future of this process's compiled master modules (each worker caches them), or None."""
+        self._modules: tuple[Any] | None = None
+        """(the future of this process's compiled master modules, or None: there are none), once
+        scattered (``_modules_future``); None: to be scattered at the next submit."""
         self._packed: dict[str, tuple[tuple, str, Any]] = {}
         """Resolved path: (its stat signature, token, the scattered bytes' future)."""
         self._jobs: dict[str, tuple[Job, dict[str, str], bool]] = {}
@@ -186,18 +187,21 @@ class DaskExecutor(Executor):
             return self.client.submit(failed_result, job.name, str(exc), key=key, pure=False)
         detached = remote.detached() if hasattr(remote, "detached") else None
         self._jobs[key] = (job, paths, detached is not None)
-        return self.client.submit(execute_remote, key, detached or remote, payloads, self.version, self._modules,
-                                  key=key, pure=False)
+        return self.client.submit(execute_remote, key, detached or remote, payloads, self.version,
+                                  self._modules_future(), key=key, pure=False)
 
-    def _scatter_modules(self):
+    def _modules_future(self):
         """This process's compiled master modules (``kernels.cached_master_modules``) on every
-        worker, as one future (None: there are none)."""
-        modules = cached_master_modules()
-        if not modules:
-            return None
-        digest = hashlib.sha256(b"".join(name.encode() + data for name, data in sorted(modules.items()))).hexdigest()
-        name = f"ftfc-modules-{digest[:16]}"
-        return self.client.scatter({name: modules}, hash=False, broadcast=True)[name]
+        worker, as one future (None: there are none), scattered once and again after a lost
+        worker (as the shipped files)."""
+        if self._modules is None:
+            modules, future = cached_master_modules(), None
+            if modules:
+                digest = hashlib.sha256(b"".join(n.encode() + data for n, data in sorted(modules.items())))
+                name = f"ftfc-modules-{digest.hexdigest()[:16]}"
+                future = self.client.scatter({name: modules}, hash=False, broadcast=True)[name]
+            self._modules = (future,)
+        return self._modules[0]
 
     def _ship(self, path: str) -> tuple[str, Any]:
         """The token of a file or folder and the future of its bytes on the cluster (packed and
@@ -242,7 +246,7 @@ class DaskExecutor(Executor):
                 out.append(future)
                 continue
             self._packed = {}          # a lost worker may have held the only copy: scatter again
-            self._modules = self._scatter_modules()
+            self._modules = None
             del self._jobs[future.key]
             new = self.submit(entry[0])
             self._resubmitted[new.key] = entry[0].name
