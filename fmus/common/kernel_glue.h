@@ -88,4 +88,60 @@ static PyObject *new_floats(const double *values, Py_ssize_t n, int as_tuple)
     return result;
 }
 
+/* The attribute names a kernel reads and writes, interned once at import (texts[i] into
+ * objects[i]); 0, or -1 with an exception set. */
+static inline int intern_names(PyObject **objects, const char *const *texts, int n)
+{
+    for (int i = 0; i < n; i++) {
+        objects[i] = PyUnicode_InternFromString(texts[i]);
+        if (objects[i] == NULL)
+            return -1;
+    }
+    return 0;
+}
+
+/* The item `name` of an instance dict (a borrowed reference); NULL with an exception set: the
+ * dict's, or an AttributeError from `missing` (a format with one %U, the name) when it has none. */
+static inline PyObject *glue_item(PyObject *dict, PyObject *name, const char *missing)
+{
+    PyObject *value = PyDict_GetItemWithError(dict, name);
+    if (value == NULL && !PyErr_Occurred())
+        PyErr_Format(PyExc_AttributeError, missing, name);
+    return value;
+}
+
+/* The float item `name` of an instance dict into *out (glue_item's `missing`); 0, or -1 with
+ * an exception set. */
+static inline int glue_float_item(PyObject *dict, PyObject *name, const char *missing, double *out)
+{
+    PyObject *value = glue_item(dict, name, missing);
+    if (value == NULL)
+        return -1;
+    *out = PyFloat_AsDouble(value);
+    return (*out == -1.0 && PyErr_Occurred()) ? -1 : 0;
+}
+
+/* Sets the item `name` of an instance dict to `value` and releases `value` (NULL: the error of
+ * its making); 0, or -1 with an exception set. */
+static inline int glue_set_item(PyObject *dict, PyObject *name, PyObject *value)
+{
+    if (value == NULL)
+        return -1;
+    const int status = PyDict_SetItem(dict, name, value);
+    Py_DECREF(value);
+    return status;
+}
+
+/* The float attribute `name` of any object (a step's inputs) into *out; 0, or -1 with an
+ * exception set. */
+static inline int glue_float_attribute(PyObject *obj, PyObject *name, double *out)
+{
+    PyObject *value = PyObject_GetAttr(obj, name);
+    if (value == NULL)
+        return -1;
+    *out = PyFloat_AsDouble(value);
+    Py_DECREF(value);
+    return (*out == -1.0 && PyErr_Occurred()) ? -1 : 0;
+}
+
 #endif

@@ -89,23 +89,12 @@ static PyObject *name_object[N_COUNT];
 /* A float attribute of the law (its instance dict) or of the inputs (any attribute). */
 static int law_get(PyObject *dict, int name, double *out)
 {
-    PyObject *value = PyDict_GetItemWithError(dict, name_object[name]);
-    if (value == NULL) {
-        if (!PyErr_Occurred())
-            PyErr_Format(PyExc_AttributeError, "controller_kernel: the law has no %s", NAME_TEXT[name]);
-        return -1;
-    }
-    *out = PyFloat_AsDouble(value);
-    return (*out == -1.0 && PyErr_Occurred()) ? -1 : 0;
+    return glue_float_item(dict, name_object[name], "controller_kernel: the law has no %U", out);
 }
 
 static int law_set_object(PyObject *dict, int name, PyObject *value)
 {
-    if (value == NULL)
-        return -1;
-    const int status = PyDict_SetItem(dict, name_object[name], value);
-    Py_DECREF(value);
-    return status;
+    return glue_set_item(dict, name_object[name], value);
 }
 
 static int law_set(PyObject *dict, int name, double value)
@@ -122,12 +111,7 @@ static int law_set_list_item(PyObject *list, Py_ssize_t i, double value)
 
 static int input_get(PyObject *s, int name, double *out)
 {
-    PyObject *value = PyObject_GetAttr(s, name_object[name]);
-    if (value == NULL)
-        return -1;
-    *out = PyFloat_AsDouble(value);
-    Py_DECREF(value);
-    return (*out == -1.0 && PyErr_Occurred()) ? -1 : 0;
+    return glue_float_attribute(s, name_object[name], out);
 }
 
 static int inputs_get(PyObject *s, const int *names, double *out, int n)
@@ -1112,12 +1096,14 @@ static int sami_servo(const double *P, PyObject *law_dict, const double *u, doub
             g = 1.0 - exp(-P[P_SAMI_SERVO_BANDWIDTH] * h);
             status = (law_set(dict, N__h, h) < 0 || law_set(dict, N__g, g) < 0) ? -1 : 0;
         }
-        for (int j = 0; j < 3; j++)
+        for (int j = 0; status == 0 && j < 3; j++)
             position[j] = x[j] + g * (u[j] - x[j]);
-        Py_XINCREF(x_list);
-        if (status == 0 && (law_set_object(dict, N_previous, x_list) < 0
-                            || law_set_object(dict, N_position, new_floats(position, 3, 0)) < 0))
-            status = -1;
+        if (status == 0) {
+            Py_INCREF(x_list);          /* law_set_object releases it */
+            if (law_set_object(dict, N_previous, x_list) < 0
+                || law_set_object(dict, N_position, new_floats(position, 3, 0)) < 0)
+                status = -1;
+        }
     }
     Py_DECREF(dict);
     return status;
@@ -1509,10 +1495,7 @@ static struct PyModuleDef module = {
 
 PyMODINIT_FUNC PyInit_controller_kernel(void)
 {
-    for (int i = 0; i < N_COUNT; i++) {
-        name_object[i] = PyUnicode_InternFromString(NAME_TEXT[i]);
-        if (name_object[i] == NULL)
-            return NULL;
-    }
+    if (intern_names(name_object, NAME_TEXT, N_COUNT) < 0)
+        return NULL;
     return PyModule_Create(&module);
 }

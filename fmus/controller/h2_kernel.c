@@ -67,40 +67,26 @@ typedef struct {
     int go_around;      /* go_around_start is (t0, h0), not None */
 } State;
 
+#define MISSING "h2_kernel: the law has no %U"
+
 static PyObject *dict_item(PyObject *dict, int name)
 {
-    PyObject *value = PyDict_GetItemWithError(dict, name_object[name]);
-    if (value == NULL && !PyErr_Occurred())
-        PyErr_Format(PyExc_AttributeError, "h2_kernel: the law has no %s", NAME_TEXT[name]);
-    return value;
+    return glue_item(dict, name_object[name], MISSING);
 }
 
 static int law_get(PyObject *dict, int name, double *out)
 {
-    PyObject *value = dict_item(dict, name);
-    if (value == NULL)
-        return -1;
-    *out = PyFloat_AsDouble(value);
-    return (*out == -1.0 && PyErr_Occurred()) ? -1 : 0;
+    return glue_float_item(dict, name_object[name], MISSING, out);
 }
 
 static int law_set_object(PyObject *dict, int name, PyObject *value)
 {
-    if (value == NULL)
-        return -1;
-    const int status = PyDict_SetItem(dict, name_object[name], value);
-    Py_DECREF(value);
-    return status;
+    return glue_set_item(dict, name_object[name], value);
 }
 
 static int input_get(PyObject *s, int name, double *out)
 {
-    PyObject *value = PyObject_GetAttr(s, name_object[name]);
-    if (value == NULL)
-        return -1;
-    *out = PyFloat_AsDouble(value);
-    Py_DECREF(value);
-    return (*out == -1.0 && PyErr_Occurred()) ? -1 : 0;
+    return glue_float_attribute(s, name_object[name], out);
 }
 
 /* The writable memory of `array`, a float64 array of n values; NULL with an exception set. */
@@ -416,10 +402,7 @@ static struct PyModuleDef module = {
 
 PyMODINIT_FUNC PyInit_h2_kernel(void)
 {
-    for (int i = 0; i < N_COUNT; i++) {
-        name_object[i] = PyUnicode_InternFromString(NAME_TEXT[i]);
-        if (name_object[i] == NULL)
-            return NULL;
-    }
+    if (intern_names(name_object, NAME_TEXT, N_COUNT) < 0)
+        return NULL;
     return PyModule_Create(&module);
 }

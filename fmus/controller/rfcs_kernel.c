@@ -78,21 +78,16 @@ static const int FAILED_INPUTS[N_SURF] = {
 /* ------------------------------------------------------------------ attribute glue */
 
 /* The item `name` of an instance dict (a borrowed reference; NULL with an exception set). */
+#define MISSING "rfcs_kernel: no attribute %U"
+
 static PyObject *item(PyObject *dict, int name)
 {
-    PyObject *value = PyDict_GetItemWithError(dict, name_object[name]);
-    if (value == NULL && !PyErr_Occurred())
-        PyErr_Format(PyExc_AttributeError, "rfcs_kernel: no attribute %s", NAME_TEXT[name]);
-    return value;
+    return glue_item(dict, name_object[name], MISSING);
 }
 
 static int get_double(PyObject *dict, int name, double *out)
 {
-    PyObject *value = item(dict, name);
-    if (value == NULL)
-        return -1;
-    *out = PyFloat_AsDouble(value);
-    return (*out == -1.0 && PyErr_Occurred()) ? -1 : 0;
+    return glue_float_item(dict, name_object[name], MISSING, out);
 }
 
 static int get_doubles(PyObject *dict, int name, double *out, Py_ssize_t n)
@@ -104,11 +99,7 @@ static int get_doubles(PyObject *dict, int name, double *out, Py_ssize_t n)
 /* Sets `name` to `value` and releases it (NULL: the error of its making). */
 static int set_object(PyObject *dict, int name, PyObject *value)
 {
-    if (value == NULL)
-        return -1;
-    const int status = PyDict_SetItem(dict, name_object[name], value);
-    Py_DECREF(value);
-    return status;
+    return glue_set_item(dict, name_object[name], value);
 }
 
 static int set_double(PyObject *dict, int name, double value)
@@ -135,12 +126,7 @@ static PyObject *part_dict(PyObject *dict, int name)
 
 static int input_get(PyObject *s, int name, double *out)
 {
-    PyObject *value = PyObject_GetAttr(s, name_object[name]);
-    if (value == NULL)
-        return -1;
-    *out = PyFloat_AsDouble(value);
-    Py_DECREF(value);
-    return (*out == -1.0 && PyErr_Occurred()) ? -1 : 0;
+    return glue_float_attribute(s, name_object[name], out);
 }
 
 /* The method `name` of the object in attribute `owner` (NULL: of the law) called with up to
@@ -737,11 +723,8 @@ static struct PyModuleDef module = {
 
 PyMODINIT_FUNC PyInit_rfcs_kernel(void)
 {
-    for (int i = 0; i < N_COUNT; i++) {
-        name_object[i] = PyUnicode_InternFromString(NAME_TEXT[i]);
-        if (name_object[i] == NULL)
-            return NULL;
-    }
+    if (intern_names(name_object, NAME_TEXT, N_COUNT) < 0)
+        return NULL;
     PyObject *numpy = PyImport_ImportModule("numpy");
     numpy_asarray = numpy == NULL ? NULL : PyObject_GetAttrString(numpy, "asarray");
     Py_XDECREF(numpy);

@@ -103,10 +103,7 @@ static double np_max(double a, double b) { return (a >= b || isnan(a)) ? a : b; 
 
 static PyObject *dict_item(Binding *k, int object, int name)
 {
-    PyObject *value = PyDict_GetItemWithError(k->dict[object], name_object[name]);
-    if (value == NULL && !PyErr_Occurred())
-        PyErr_Format(PyExc_AttributeError, "identifier_kernel: no attribute %s", NAME_TEXT[name]);
-    return value;
+    return glue_item(k->dict[object], name_object[name], "identifier_kernel: no attribute %U");
 }
 
 static int set_item(Binding *k, int object, int name, PyObject *value)
@@ -813,10 +810,7 @@ static struct PyModuleDef module = {
 
 PyMODINIT_FUNC PyInit_identifier_kernel(void)
 {
-    for (int i = 0; i < N_COUNT; i++) {
-        name_object[i] = PyUnicode_InternFromString(NAME_TEXT[i]);
-        if (name_object[i] == NULL)
-            return NULL;
-    }
+    if (intern_names(name_object, NAME_TEXT, N_COUNT) < 0)
+        return NULL;
     return PyModule_Create(&module);
 }
