@@ -254,17 +254,23 @@ def test_a_worker_killed_mid_campaign_costs_only_its_jobs_retried_elsewhere(clus
     killed: dict = {}
     lines: list[str] = []
 
+    def worker_jobs(worker: str) -> set[str]:
+        """The keys a worker runs or holds the result of: the jobs its loss can cost."""
+        processing = client.processing(workers=[worker]).get(worker, ())
+        in_memory = client.has_what(workers=[worker]).get(worker, ())
+        return {str(k) for k in (*processing, *in_memory)}
+
     def kill_a_busy_worker() -> None:
         """SIGKILL a worker that has started a job it has not finished."""
         deadline = time.monotonic() + 10.0
         while time.monotonic() < deadline and not killed:
             started = {m["key"] for _, m in client.get_events(JOB_STARTED)}
             for worker, keys in client.processing().items():
-                assigned = {str(k) for k in keys}
-                running = assigned & started
+                running = {str(k) for k in keys} & started
                 if running:
+                    held = worker_jobs(worker)
                     os.kill(pids[worker], signal.SIGKILL)
-                    killed.update(worker=worker, keys=running, assigned=assigned)
+                    killed.update(worker=worker, keys=running, assigned=held | worker_jobs(worker))
                     return
             time.sleep(0.05)
 
@@ -282,8 +288,9 @@ def test_a_worker_killed_mid_campaign_costs_only_its_jobs_retried_elsewhere(clus
     def job(key: str) -> str:
         return key.removeprefix("ftfc-").rsplit("-", 1)[0]
 
-    # the jobs it had started are retried, and nothing but the jobs it had been given (a job
-    # assigned to it whose start had not yet been reported when it was killed is one of them)
+    # the jobs it had started are retried, and nothing but the jobs it had been given or held
+    # the result of: a job assigned to it whose start had not yet been reported, and a job it had
+    # finished whose result the client had not yet gathered (lost with the worker), are rerun
     started, assigned = {job(k) for k in killed["keys"]}, {job(k) for k in killed["assigned"]}
     assert state.retried and started <= set(state.retried) <= assigned, (state.retried, started, assigned)
     for workers in state.retried.values():
