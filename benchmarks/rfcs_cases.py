@@ -4,6 +4,7 @@ print the numbers the checks ask for and draw the paper's kind of figures.
     python benchmarks/rfcs_cases.py --out out/rfcs            # fly every case (a few minutes)
     python benchmarks/rfcs_cases.py --out out/rfcs --reuse    # only the figures and numbers
     python benchmarks/rfcs_cases.py --out out/rfcs --reuse --speed   # + the laws' step cost
+    python benchmarks/rfcs_cases.py --out out/rfcs --shifted         # case b, failure times shifted
 
 ``--speed``: the per-step cost of the law in-process (no FMI): case a's recorded inputs
 (pilot, states, accelerations, measured surfaces, failure flags) replayed open-loop into
@@ -149,12 +150,17 @@ def allocator_table(paths: dict[str, Path]) -> list[str]:
     """Rows fixed P against the allocator on cases a and b (COMPARED), with their ratio and
     whether the allocator is worse."""
     rows = ["case  error     fixed P  allocator  ratio"]
+    roll = []
     for case in ("a", "b"):
         fixed, allocated = (compared_errors(paths[name].parent) for name in (case, f"{case}-allocator"))
+        roll.append((fixed["p"], allocated["p"]))
         for name in COMPARED:
             ratio = allocated[name] / fixed[name]
             rows.append(f"{case:5s} {name:8s} {fixed[name]:8.4g} {allocated[name]:9.4g}  {ratio:5.3f}"
                         + ("  worse" if allocated[name] > fixed[name] else ""))
+    met = all(a <= f for f, a in roll) and any(a < f for f, a in roll)
+    rows.append("the check (RMS roll-rate error after the failure no worse on a and b, better on one): "
+                + ("met" if met else "NOT met"))
     return rows
 
 
@@ -192,6 +198,30 @@ def step_cost(make_law, rows: list, h: float, repeats: int = 3) -> float:
     return best
 
 
+SHIFTS = (0.0, 0.01, 0.03, 0.05, 0.1, 0.2)
+"""[s] the failure-time shifts of ``--shifted``."""
+
+
+def shifted(out: Path) -> None:
+    """Case b with its failures shifted by ``SHIFTS``, fixed P and allocator: whether the
+    allocator's differences on y_theta and y_v are systematic or noise of the flight."""
+    text = (SURFACES / CASES["b"][0]).read_text().replace('extends = "pattern.toml"',
+                                                         f'extends = "{(SURFACES / "pattern.toml").as_posix()}"')
+    print("shift [s]  y_theta fixed / allocator (ratio)   y_v fixed / allocator (ratio)")
+    for shift in SHIFTS:
+        scenario = out / f"b-shift-{shift}.toml"
+        scenario.parent.mkdir(parents=True, exist_ok=True)
+        scenario.write_text(text.replace("time = 60.0", f"time = {60.0 + shift}"))
+        errors = []
+        for name, params in (("fixed", {}), ("allocator", {"controller.allocator": 1})):
+            folder = out / f"b-shift-{shift}-{name}"
+            run_scenario(scenario, controller="RFCS", out=folder, plots=False, parameters=params)
+            errors.append(compared_errors(folder))
+        f, a = errors
+        print(f"{shift:9.2f}  {f['y_theta']:.5f} / {a['y_theta']:.5f} ({a['y_theta'] / f['y_theta']:.4f})"
+              f"   {f['y_v']:.3f} / {a['y_v']:.3f} ({a['y_v'] / f['y_v']:.4f})", flush=True)
+
+
 def speed(path: Path) -> None:
     """Print the laws' per-step cost on the inputs recorded in ``path`` (module text)."""
     from ftfc_fmus.controller.andi import ANDILaw
@@ -216,7 +246,12 @@ def main() -> None:
     parser.add_argument("--reuse", action="store_true", help="use the results already in --out")
     parser.add_argument("--speed", action="store_true", help="also time the laws' step on case a's inputs")
     parser.add_argument("--speed-only", action="store_true", help="only time the laws' step (case a flown or reused)")
+    parser.add_argument("--shifted", action="store_true",
+                        help="only case b with the failure times shifted (SHIFTS), fixed P against the allocator")
     args = parser.parse_args()
+    if args.shifted:
+        shifted(args.out)
+        return
     if args.speed_only:
         folder = args.out / "a"
         if not (args.reuse and (folder / "results.csv").is_file()):

@@ -270,9 +270,8 @@ def test_m_r_above_one_only_with_a_surface_on_its_limit_and_eq_4_holds(case_a):
 
 @pytest.fixture(scope="module")
 def case_a_whole(fmu_dir, root):
-    """Case a flown to its end (130 s)."""
-    return run_scenario(root / "scenarios" / "surfaces" / "ochi-kanai-a.toml", controller="RFCS", out=None,
-                        fmu_dir=fmu_dir, build=False, plots=False).results
+    """Case a flown to its end (130 s): the Run."""
+    return _fly(fmu_dir, root, "ochi-kanai-a.toml")
 
 
 def _rms(r, name: str, start: float, stop: float) -> float:
@@ -287,7 +286,7 @@ def test_case_a_tracking_errors_settle_and_epsilon_converges(case_a_whole):
     kept alpha and theta at 0.027 and 0.024 rad) and every channel's identification error
     falls by more than ten times from the first 5 s after the failure to the last 10 s
     (measured: pitch 0.010 -> 0.0002)."""
-    r = case_a_whole
+    r = case_a_whole.results
     assert _rms(r, "controller.y_alpha", 120.0, 130.0) < 2e-3
     assert _rms(r, "controller.y_theta", 120.0, 130.0) < 2e-3
     assert _rms(r, "controller.y_v", 120.0, 130.0) < 0.1
@@ -297,17 +296,41 @@ def test_case_a_tracking_errors_settle_and_epsilon_converges(case_a_whole):
         assert _rms(r, name, 120.0, 130.0) < 0.1 * _rms(r, name, 60.0, 65.0), channel
 
 
+def _fly(fmu_dir, root, scenario: str, parameters: dict | None = None):
+    """One of scenarios/surfaces/ flown by ControllerRFCS to its end (the Run)."""
+    return run_scenario(root / "scenarios" / "surfaces" / scenario, controller="RFCS", out=None,
+                        fmu_dir=fmu_dir, build=False, plots=False, parameters=parameters or {})
+
+
+@pytest.fixture(scope="module")
+def case_b(fmu_dir, root):
+    """Case b flown to its end with the law's defaults (the fixed P, limit handling on)."""
+    return _fly(fmu_dir, root, "ochi-kanai-b.toml")
+
+
 @pytest.mark.parametrize("handling", [True, False])
-def test_case_b_with_limit_handling_is_bounded(fmu_dir, root, handling):
+def test_case_b_with_limit_handling_is_bounded(fmu_dir, root, case_b, handling):
     """Case b (the elevator's nose-down authority gone: no level flight above about 71 m/s):
     with limit_handling the flight stays bounded (measured: V 46-90.5 m/s after the failure,
     |phi| up to 0.60 rad, no height lost: the pilot's airspeed hold at full thrust climbs);
     the paper's law (limit_handling false) diverges (V beyond 140 m/s, |phi| past 1.5 rad)."""
-    r = run_scenario(root / "scenarios" / "surfaces" / "ochi-kanai-b.toml", controller="RFCS", out=None,
-                     fmu_dir=fmu_dir, build=False, plots=False,
-                     parameters={"controller.limit_handling": handling}).results
+    run = case_b if handling else _fly(fmu_dir, root, "ochi-kanai-b.toml", {"controller.limit_handling": False})
+    r = run.results
     t = np.asarray(r.time)
     after = t >= 60.0
     V, phi, h = (np.asarray(r[f"airframe.{n}"])[after] for n in ("V", "phi", "h"))
     bounded = V.min() > 40.0 and V.max() < 95.0 and np.abs(phi).max() < 0.7 and h.min() > 1990.0
     assert bounded == handling, (V.min(), V.max(), np.abs(phi).max(), h.min())
+
+
+def test_the_allocator_is_no_worse_on_the_roll_rate_than_the_fixed_p_and_better_on_a_case(
+        fmu_dir, root, case_a_whole, case_b):
+    """The allocator option against the fixed P on cases a and b, in the check's measure: the
+    RMS roll-rate error after the failure (the master's, against the common reference model,
+    60-120 s). Measured: case a 0.0080 against 0.0091 rad/s, case b 0.0129 against 0.0236."""
+    allocator = {"controller.allocator": 1}
+    flights = {"a": (case_a_whole, _fly(fmu_dir, root, "ochi-kanai-a.toml", allocator)),
+               "b": (case_b, _fly(fmu_dir, root, "ochi-kanai-b.toml", allocator))}
+    p = {case: tuple(run.summary["metrics"]["rms_p_error_after"] for run in pair) for case, pair in flights.items()}
+    assert all(allocated <= fixed for fixed, allocated in p.values()), p
+    assert any(allocated < 0.95 * fixed for fixed, allocated in p.values()), p
