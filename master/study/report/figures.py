@@ -135,7 +135,8 @@ def trajectories_figure(out: Path, data: Data, failure_time: float, controllers:
     ax_gt.set(xlabel="east [km]", ylabel="north [km]", title="ground track")
     ax_gt.set_aspect("equal", adjustable="datalim")
     ax_gt.grid(True)
-    ax_gt.legend(fontsize=7)
+    if ax_gt.lines:     # an empty campaign has no runs to name
+        ax_gt.legend(fontsize=7)
     ax_h.axvline(failure_time, color="k", ls=":", lw=1)
     ax_h.set(xlabel="time [s]", ylabel="altitude [m]", title="altitude")
     ax_h.grid(True)
