@@ -188,7 +188,7 @@ def test_laws_the_kernel_does_not_implement_run_in_python(controller_kernel, mon
     law = ANSCLaw()
     law.inversion_error.extra = 1.0
     assert compiled.unsupported_reason(law) == "inversion error InversionError"
-    monkeypatch.setattr(compiled, "sys", SimpleNamespace(version_info=(3, 12, 0)))
+    monkeypatch.setattr(kernels, "sys", SimpleNamespace(version_info=(3, 12, 0)))
     assert compiled.unsupported_reason(ANSCLaw()).startswith("Python 3.12 or later (sum() of floats is compensated")
     assert compiled.unsupported_reason(SAMILaw()).startswith("Python 3.12 or later (sum() of floats is compensated")
     monkeypatch.undo()

@@ -169,7 +169,7 @@ def test_what_the_kernel_does_not_implement_runs_in_python(with_kernel, monkeypa
     law = RFCSLaw()
     law.model = SimpleNamespace()
     assert reason(law) == "part SimpleNamespace"
-    monkeypatch.setattr(rfcs_compiled, "sys", SimpleNamespace(version_info=(3, 12, 0)))
+    monkeypatch.setattr(kernels, "sys", SimpleNamespace(version_info=(3, 12, 0)))
     assert reason(RFCSLaw()).startswith("Python 3.12 or later (sum() of floats is compensated")
     monkeypatch.undo()
     monkeypatch.setattr(rfcs_compiled, "KERNEL", with_kernel)

@@ -22,9 +22,11 @@ import importlib
 import importlib.util
 import os
 import struct
+import sys
 import sysconfig
 import tempfile
 from collections.abc import Callable, Iterable, Mapping
+from dataclasses import fields
 from pathlib import Path
 from types import ModuleType
 
@@ -185,6 +187,26 @@ def shape_reason(obj: object, kind: type, attributes: frozenset[str], what: str 
     extra = set(vars(obj)) - attributes
     if extra:
         return f"{what} attributes {', '.join(sorted(extra))}"
+    return None
+
+
+def configuration_reason(configs: Iterable[object], expected: Mapping[type, Iterable[str]]) -> str | None:
+    """Why one of the dataclass instances ``configs`` is not a configuration a kernel restates
+    (None: each is): a type ``expected`` does not list (type: its field names, in any order),
+    or fields other than those listed (a new option the kernel would not see)."""
+    for config in configs:
+        names = expected.get(type(config))
+        if names is None or {f.name for f in fields(config)} != set(names):
+            return f"configuration {type(config).__name__}"
+    return None
+
+
+def float_sum_reason() -> str | None:
+    """Why a kernel that restates the builtin ``sum`` of floats cannot run here (None: it can):
+    from CPython 3.12 ``sum()`` of floats is compensated, and the kernels restate 3.11's plain
+    left-to-right sum."""
+    if sys.version_info >= (3, 12):
+        return "Python 3.12 or later (sum() of floats is compensated; the kernel restates 3.11's sum)"
     return None
 
 

@@ -30,11 +30,12 @@ an ``H2Law``.
 from __future__ import annotations
 
 import sys
-from dataclasses import fields
 
 from ..common import atmosphere
 from ..common.kernels import (
     bind_step,
+    configuration_reason,
+    float_sum_reason,
     import_kernel,
     isa_parameters,
     pack_parameters,
@@ -140,17 +141,13 @@ def _configuration_reason(law: RateLaw) -> str | None:
         configs.append(law.network)
     if isinstance(law, SAMILaw):
         configs += [law.adapt_config, law._ndi]
-    for config in configs:
-        names = _CONFIG_FIELDS.get(type(config))
-        if names is None or {f.name for f in fields(config)} != set(names):
-            return f"configuration {type(config).__name__}"
-    return None
+    return configuration_reason(configs, _CONFIG_FIELDS)
 
 
 def _ansc_reason(law: ANSCLaw) -> str | None:
     """Why the kernel cannot step the ANSC law ``law`` beyond its attributes (None: it can)."""
-    if sys.version_info >= (3, 12):
-        return "Python 3.12 or later (sum() of floats is compensated; the kernel restates 3.11's sum)"
+    if (reason := float_sum_reason()) is not None:
+        return reason
     if (DE, DA, DR) != (0, 1, 2) or AXIS_SURFACES != (DA, DE, DR):
         return "surface order"
     error = law.inversion_error
@@ -165,8 +162,8 @@ def _ansc_reason(law: ANSCLaw) -> str | None:
 
 def _sami_reason(law: SAMILaw) -> str | None:
     """Why the kernel cannot step the SAMI law ``law`` beyond its attributes (None: it can)."""
-    if sys.version_info >= (3, 12):
-        return "Python 3.12 or later (sum() of floats is compensated; the kernel restates 3.11's sum)"
+    if (reason := float_sum_reason()) is not None:
+        return reason
     if (DE, DA, DR) != (0, 1, 2) or sorted(SUM_ORDER) != [0, 1, 2]:
         return "surface order"
     for name, (kind, attributes) in _SAMI_PARTS.items():

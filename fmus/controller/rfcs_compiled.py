@@ -22,14 +22,13 @@ Python.
 
 from __future__ import annotations
 
-import sys
-from dataclasses import fields
-
 import numpy as np
 
 from ..common import atmosphere
 from ..common.kernels import (
     bind_step,
+    configuration_reason,
+    float_sum_reason,
     import_kernel,
     isa_parameters,
     pack_parameters,
@@ -82,10 +81,9 @@ _FINGERPRINT = python_source_fingerprint()
 
 def _shape_reason(law: RFCSLaw) -> str | None:
     """Why the law's configurations and parts are not those the kernel restates (None: they are)."""
-    for config in (law.common, law.gains, law.cfg):
-        names = _CONFIG_FIELDS.get(type(config))
-        if names is None or {f.name for f in fields(config)} != set(names):
-            return f"configuration {type(config).__name__}"
+    reason = configuration_reason((law.common, law.gains, law.cfg), _CONFIG_FIELDS)
+    if reason is not None:
+        return reason
     if (len(SPLIT_SURFACES), len(GENERIC), len(REGRESSORS)) != (5, 4, 6) or (len(MEASURED), len(FAILED)) != (5, 5):
         return "vector sizes"
     parts = ((law.dist, Distributor), (law.model, OutputModel), (law.refs, References),
@@ -110,8 +108,8 @@ def unsupported_reason(law: RFCSLaw) -> str | None:
     reason = _shape_reason(law)
     if reason is not None:
         return reason
-    if sys.version_info >= (3, 12):
-        return "Python 3.12 or later (sum() of floats is compensated; the kernel restates 3.11's sum)"
+    if (reason := float_sum_reason()) is not None:
+        return reason
     if _FINGERPRINT != VERIFIED_SOURCE:
         return "a restructurable-law source file changed since rfcs_kernel.c was verified against it"
     return None
