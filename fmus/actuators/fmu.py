@@ -6,7 +6,7 @@ from ..airframe.trim import default_trim
 from ..common.aircraft import citation
 from ..common.contract import ACTUATOR_INPUTS, ACTUATOR_OUTPUTS, AXIS_COMMANDS, SURFACE_COMMANDS
 from ..common.fmi import ComponentSlave, ParameterError
-from ..common.kernels import PARAMETER_TEXT
+from ..common.kernels import PARAMETER, PARAMETER_TEXT
 from ..common.parameters import config_from, parameters_of
 from ..common.surfaces import AXIS_OF, SPLIT_SURFACES, surface_limits
 from .compiled import CompiledActuatorModel, actuator_model
@@ -46,7 +46,7 @@ class Actuators(ComponentSlave):
         self.boolean("surface_commands", False, "parameter",
                      "the servos follow the five surface commands <surface>_cmd (false: the mixer of "
                      "de_cmd, da_cmd, dr_cmd)")
-        self.boolean("compiled", True, "parameter", PARAMETER_TEXT)
+        self.boolean(PARAMETER, True, "parameter", PARAMETER_TEXT)
         for name in ACTUATOR_INPUTS:
             self.signal(name, "input")
         for name in ACTUATOR_OUTPUTS:

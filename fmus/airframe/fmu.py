@@ -8,7 +8,7 @@ from operator import itemgetter
 from ..common.aircraft import citation
 from ..common.contract import AIRFRAME_INPUTS, AIRFRAME_OUTPUTS, SIGNALS, WIND_OUTPUTS
 from ..common.fmi import ComponentSlave, ParameterError
-from ..common.kernels import PARAMETER_TEXT
+from ..common.kernels import PARAMETER, PARAMETER_TEXT
 from ..common.surfaces import SPLIT_SURFACES, SURFACES_OF, asymmetry, axis_deflections
 from .compiled import airframe_model
 from .damage_schedule import DAMAGE_PARAMETERS, DamageSchedule
@@ -74,7 +74,7 @@ class Airframe(ComponentSlave):
                      "correct lift and induced drag for the height over the span above ground_elevation "
                      "(a scenario with a [runway] sets it)")
         self.real("ground_elevation", 0.0, "parameter", "m", "elevation of the ground for the ground effect")
-        self.boolean("compiled", True, "parameter", PARAMETER_TEXT)
+        self.boolean(PARAMETER, True, "parameter", PARAMETER_TEXT)
         self.boolean("damaged", False, "output", "a structural damage is in effect")
         starts = {**{s: default.de for s in SURFACES_OF["de"]}, "thrust": default.thrust, "de_trim": default.de,
                   "thrust_trim": default.thrust, "thrust_applied": default.thrust}

@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from ..common.contract import CHANNELS, CONNECTIONS, IDENTIFIER_INPUTS
+from ..common.kernels import PARAMETER
 from .compiled import identifier_model, runs_compiled
 from .model import REAL_OUTPUTS, IdentifierModel
 from .reconstruction import air_density, measurements
@@ -69,7 +70,7 @@ def identify(time: np.ndarray, inputs: Mapping[str, np.ndarray], **settings: Any
     """
     t = np.asarray(time, dtype=float)
     n = len(t)
-    compiled = bool(settings.pop("compiled", True))
+    compiled = bool(settings.pop(PARAMETER, True))
     model = identifier_model(IdentifierModel(**settings), compiled)
     cols = [np.asarray(inputs[name], dtype=float) for name in IDENTIFIER_INPUTS]
     if runs_compiled(model):

@@ -13,7 +13,7 @@ from operator import itemgetter
 from ..common.aircraft import citation
 from ..common.contract import WIND_INPUTS, WIND_OUTPUTS
 from ..common.fmi import ComponentSlave, ParameterError
-from ..common.kernels import PARAMETER_TEXT
+from ..common.kernels import PARAMETER, PARAMETER_TEXT
 from ..common.parameters import config_from, parameters_of
 from .compiled import CompiledWindModel, wind_model
 from .model import WindModel, WindSettings
@@ -31,7 +31,7 @@ class Wind(ComponentSlave):
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
         self.declare_parameters(parameters_of(WindSettings))
-        self.boolean("compiled", True, "parameter", PARAMETER_TEXT)
+        self.boolean(PARAMETER, True, "parameter", PARAMETER_TEXT)
         ac = citation()
         starts = {"h": ac.trim_altitude, "V": ac.trim_airspeed, "psi": ac.trim_heading}
         for name in WIND_INPUTS:
