@@ -249,12 +249,7 @@ static PyObject *py_output_values(PyObject *self, PyObject *const *args, Py_ssiz
     return new_floats(o, 14, 1);
 }
 
-static PyObject *py_parameter_count(PyObject *self, PyObject *unused)
-{
-    (void)self;
-    (void)unused;
-    return PyLong_FromLong(P_COUNT);
-}
+KERNEL_PARAMETER_COUNT(P_COUNT)
 
 static PyMethodDef methods[] = {
     {"step", (PyCFunction)(void (*)(void))py_step, METH_FASTCALL,

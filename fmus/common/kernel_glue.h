@@ -68,6 +68,17 @@ static const double *parameter_block(PyObject *block, Py_ssize_t count, const ch
     return (const double *)PyBytes_AS_STRING(block);
 }
 
+/* Every kernel's `parameter_count()` (METH_NOARGS): the number of doubles of its parameter block
+ * (the tests check the packed block against it). A kernel writes KERNEL_PARAMETER_COUNT(its
+ * count) once and lists py_parameter_count in its method table. */
+#define KERNEL_PARAMETER_COUNT(count)                                     \
+    static PyObject *py_parameter_count(PyObject *self, PyObject *unused) \
+    {                                                                     \
+        (void)self;                                                       \
+        (void)unused;                                                     \
+        return PyLong_FromLong(count);                                    \
+    }
+
 /* A new list (as_tuple 0) or tuple (1) of n Python floats; NULL with an exception set. */
 static PyObject *new_floats(const double *values, Py_ssize_t n, int as_tuple)
 {

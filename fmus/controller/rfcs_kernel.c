@@ -565,7 +565,7 @@ static PyObject *usage(const double *P, const double *u_cd, const int *failed)
 
 /* The failure flags: the law's _failed updated, the identification's covariance reset by
  * its own Python when one rises. */
-static int failure_flags(PyObject *law, PyObject *dict, PyObject *s, int *failed)
+static int failure_flags(PyObject *dict, PyObject *s, int *failed)
 {
     int before[N_SURF], rising = 0;
     PyObject *previous = item(dict, N__failed), *now = PyTuple_New(N_SURF);
@@ -668,7 +668,7 @@ static int law_step(const double *P, PyObject *law, PyObject *dict, PyObject *s,
         return -1;
     model_terms(P, in[S_V], in[S_ALPHA], in[S_BETA], in[S_P], in[S_Q], in[S_R], in[S_PHI], in[S_THETA], in[S_H], &t);
     const double outputs[N_CH] = {in[S_ALPHA], in[S_Q], in[S_R], in[S_P]};
-    if (failure_flags(law, dict, s, failed) < 0 || history_oldest(dict, u_delayed) < 0
+    if (failure_flags(dict, s, failed) < 0 || history_oldest(dict, u_delayed) < 0
         || identifier_step(dict, outputs, &t, u_delayed, h) < 0 || get_doubles(dict, N_u_g, u_g, N_CH) < 0
         || linearizing_command(P, law, dict, in, &t, &ref, u_g, u_cg) < 0)
         return -1;
@@ -702,12 +702,7 @@ static PyObject *py_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs
     return status < 0 ? NULL : new_floats(commands, N_SURF, 0);
 }
 
-static PyObject *py_parameter_count(PyObject *self, PyObject *unused)
-{
-    (void)self;
-    (void)unused;
-    return PyLong_FromLong(P_COUNT);
-}
+KERNEL_PARAMETER_COUNT(P_COUNT)
 
 static PyMethodDef methods[] = {
     {"step", (PyCFunction)(void (*)(void))py_step, METH_FASTCALL,

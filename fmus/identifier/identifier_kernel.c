@@ -769,12 +769,7 @@ static PyObject *py_bind(PyObject *self, PyObject *const *args, Py_ssize_t nargs
     return capsule;
 }
 
-static PyObject *py_parameter_count(PyObject *self, PyObject *unused)
-{
-    (void)self;
-    (void)unused;
-    return PyLong_FromLong(P_FIXED);
-}
+KERNEL_PARAMETER_COUNT(P_FIXED)
 
 static PyObject *py_array_names(PyObject *self, PyObject *unused)
 {

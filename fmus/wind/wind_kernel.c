@@ -395,12 +395,7 @@ static PyObject *py_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs
     return result;
 }
 
-static PyObject *py_parameter_count(PyObject *self, PyObject *unused)
-{
-    (void)self;
-    (void)unused;
-    return PyLong_FromLong(P_COUNT);
-}
+KERNEL_PARAMETER_COUNT(P_COUNT)
 
 static PyObject *py_cache_count(PyObject *self, PyObject *unused)
 {
