@@ -23,7 +23,6 @@ import cvxpy as cp
 import numpy as np
 from ftfc_fmus.common.aircraft import DATA_FILE, Aircraft, citation
 from ftfc_fmus.common.surfaces import surface_limits
-from scipy.linalg import expm
 
 from . import h2_lmi as lmi
 from .h2_plant import STATE_NAMES, Linearization, StuckSurface, design_model, linearize, trim_point
@@ -255,11 +254,11 @@ def vertical_gust_peaks(s: H2Settings, K: np.ndarray, airspeed: float, gust: flo
     ``step`` with the master's delay and the servos, no travel limits: what the law asks of the
     surfaces, to compare with their travel."""
     plant = augmented_vertices(s, linear_vertices(s, airspeed, (None,)))[0][0]
-    n, m, bw = plant.A.shape[0], plant.B.shape[1], citation().bandwidth
-    A_c = np.block([[plant.A, plant.B, plant.G[:, -1:]], [np.zeros((m, n)), -bw * np.eye(m), np.zeros((m, 1))]])
-    B_c = np.vstack([np.zeros((n, m)), bw * np.eye(m), np.zeros((0, m))])
-    M = expm(np.block([[A_c, B_c], [np.zeros((m + 1, n + 2 * m + 1))]]) * step)
-    A_d, B_d, G_d = M[:n + m, :n + m], M[:n + m, n + m + 1:], M[:n + m, n + m]
+    n, m = plant.A.shape[0], plant.B.shape[1]
+    A_s, B_s = lmi.with_servos(plant, citation().bandwidth)
+    gust_input = np.vstack([plant.G[:, -1:], np.zeros((m, 1))])        # W_bz, the last wind input
+    A_d, inputs_d = lmi.zero_order_hold(A_s, np.hstack([gust_input, B_s]), step)
+    G_d, B_d = inputs_d[:, 0], inputs_d[:, 1:]
     x, queue = np.zeros(n + m), [np.zeros(m)] * delay_steps
     q_index = len(lmi.AUGMENTED_NAMES) + STATE_NAMES.index("q")
     q_peak, u_peak = 0.0, np.zeros(m)

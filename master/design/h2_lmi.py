@@ -180,9 +180,25 @@ def continuous_growth_rate(plant: Plant, K: np.ndarray, bandwidth: float | None 
     and delay each contribute to a growth rate."""
     if bandwidth is None:
         return float(np.max(np.linalg.eigvals(plant.A + plant.B @ K).real))
-    m = plant.B.shape[1]
-    A = np.block([[plant.A, plant.B], [bandwidth * K, -bandwidth * np.eye(m)]])
-    return float(np.max(np.linalg.eigvals(A).real))
+    A, B = with_servos(plant, bandwidth)
+    return float(np.max(np.linalg.eigvals(A + B @ np.hstack([K, np.zeros((K.shape[0], K.shape[0]))])).real))
+
+
+def with_servos(plant: Plant, bandwidth: float) -> tuple[np.ndarray, np.ndarray]:
+    """(A, B) of the plant behind first-order servos of ``bandwidth`` [rad/s]: the state
+    [x_a; u] (u the surfaces' positions), driven by the surface commands."""
+    n, m = plant.A.shape[0], plant.B.shape[1]
+    A = np.block([[plant.A, plant.B], [np.zeros((m, n)), -bandwidth * np.eye(m)]])
+    B = np.vstack([np.zeros((n, m)), bandwidth * np.eye(m)])
+    return A, B
+
+
+def zero_order_hold(A: np.ndarray, B: np.ndarray, step: float) -> tuple[np.ndarray, np.ndarray]:
+    """(A_d, B_d) of x' = A x + B u with u held over ``step`` [s] (the exponential of the
+    augmented matrix [[A, B], [0, 0]] step)."""
+    n, k = A.shape[0], B.shape[1]
+    M = expm(np.block([[A, B], [np.zeros((k, n + k))]]) * step)
+    return M[:n, :n], M[:n, n:]
 
 
 def delayed_growth_rate(plant: Plant, K: np.ndarray, bandwidth: float, step: float, delay_steps: int) -> float:
@@ -191,10 +207,7 @@ def delayed_growth_rate(plant: Plant, K: np.ndarray, bandwidth: float, step: flo
     steps after its measurement through first-order servos of ``bandwidth`` [rad/s]: the loop
     as the master flies it (delayed coupling: 2 steps), which the continuous design ignores."""
     n, m = plant.A.shape[0], plant.B.shape[1]
-    A_c = np.block([[plant.A, plant.B], [np.zeros((m, n)), -bandwidth * np.eye(m)]])
-    B_c = np.vstack([np.zeros((n, m)), bandwidth * np.eye(m)])
-    M = expm(np.block([[A_c, B_c], [np.zeros((m, n + 2 * m))]]) * step)
-    A_d, B_d = M[:n + m, :n + m], M[:n + m, n + m:]
+    A_d, B_d = zero_order_hold(*with_servos(plant, bandwidth), step)
     size = n + m + delay_steps * m
     F = np.zeros((size, size))
     F[:n + m, :n + m] = A_d
