@@ -17,7 +17,6 @@ Wall-clock ratios from one run on a shared machine.
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import math
 import tempfile
 import time
@@ -28,6 +27,7 @@ from fmpy.fmi2 import FMU2Slave
 from ftfc.build import DEFAULT_OUT, build_all, compile_kernel
 from ftfc_fmus.airframe.model import AirframeModel
 from ftfc_fmus.airframe.trim import trim
+from ftfc_fmus.common.kernels import load_module
 from ftfc_fmus.wind.compiled import CompiledWindModel
 from ftfc_fmus.wind.model import WindModel, WindSettings
 
@@ -36,10 +36,9 @@ WIND_KERNEL = Path(__file__).resolve().parents[1] / "fmus" / "wind" / "wind_kern
 
 def wind_kernel_step():
     """The ``step`` of the wind kernel compiled from its source into a temporary folder."""
-    path = compile_kernel(WIND_KERNEL, Path(tempfile.mkdtemp(prefix="wind_cost_")))
-    spec = importlib.util.spec_from_file_location("wind_kernel", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    module = load_module("wind_kernel", compile_kernel(WIND_KERNEL, Path(tempfile.mkdtemp(prefix="wind_cost_"))))
+    if isinstance(module, str):
+        raise ImportError(module)
     return module.step
 
 

@@ -39,18 +39,17 @@ def compiled_kernel(tmp_path_factory):
     """``load(source)``: the kernel module compiled from ``source`` (a ``*_kernel.c`` path)
     into a temporary folder by ``ftfc.build.compile_kernel`` and imported; the test skips
     where there is no compiler."""
-    import importlib.util
-
     from ftfc.build import KernelBuildError, compile_kernel
+    from ftfc_fmus.common.kernels import load_module
 
     def load(source: Path):
         try:
             path = compile_kernel(source, tmp_path_factory.mktemp("kernels"))
         except KernelBuildError as exc:
             pytest.skip(f"no compiled kernel on this machine: {exc}")
-        spec = importlib.util.spec_from_file_location(source.stem, path)
-        module = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(module)
+        module = load_module(source.stem, path)
+        if isinstance(module, str):          # compiled but does not load: an error, not a skip
+            raise ImportError(module)
         return module
     return load
 
